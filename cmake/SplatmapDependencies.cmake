@@ -1,0 +1,30 @@
+# Every dependency comes from Debian 12 packages (deploy/install-deps.sh); nothing is downloaded.
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(yaml-cpp 0.7 REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(CLI11 2.1 REQUIRED)
+find_package(spdlog 1.10 REQUIRED)
+find_package(CycloneDDS 0.10 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+
+# Hardware SDKs: optional, each driver builds when its package is found.
+find_path(SPLATMAP_V4L2_INCLUDE linux/videodev2.h)
+pkg_check_modules(LIBCAMERA IMPORTED_TARGET libcamera)
+pkg_check_modules(OPENNI2 IMPORTED_TARGET libopenni2)
+
+if(SPLATMAP_BUILD_TESTS)
+  find_package(GTest 1.12 REQUIRED)
+  find_package(benchmark 1.7 REQUIRED)
+  include(GoogleTest)
+  # Interop tests read our files with independent Python tools (plyfile); install-deps.sh makes .venv.
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/.venv/bin/python3")
+    set(SPLATMAP_PYTHON "${CMAKE_CURRENT_SOURCE_DIR}/.venv/bin/python3" CACHE FILEPATH "Python for interop tests")
+  else()
+    find_package(Python3 COMPONENTS Interpreter)
+    set(SPLATMAP_PYTHON "${Python3_EXECUTABLE}" CACHE FILEPATH "Python for interop tests")
+  endif()
+endif()

@@ -1,0 +1,12 @@
+#pragma once
+// Registration of the CLI's command families. Each sets `exit_code` when its callback runs
+// (0 success, 1 runtime failure, 2 bad arguments or input files).
+
+#include <CLI/CLI.hpp>
+
+namespace splatmap::cli {
+
+void register_eval_commands(CLI::App& app, int& exit_code);   // eval ate|rpe|image
+void register_replay_command(CLI::App& app, int& exit_code);  // replay --source SRC --out DIR
+
+}  // namespace splatmap::cli

@@ -1,0 +1,17 @@
+// splatmap: the command-line tool (evaluation, replay of sources, later recording and offline runs).
+// Each command family lives in its own file and registers itself on the app.
+
+#include <CLI/CLI.hpp>
+
+#include "service/cli/commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"splatmap: RGB-D Gaussian Splatting SLAM tools"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", SPLATMAP_VERSION);
+  int exit_code = 0;
+  splatmap::cli::register_eval_commands(app, exit_code);
+  splatmap::cli::register_replay_command(app, exit_code);
+  CLI11_PARSE(app, argc, argv);
+  return exit_code;
+}
