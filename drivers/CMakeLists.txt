@@ -1,6 +1,7 @@
 # splatmap_drivers: RGB-D sources behind FrameSource (datasets, synthetic scene, cameras).
 add_library(splatmap_drivers STATIC
   frame_source.cpp
+  source_factory.cpp
 )
 target_include_directories(splatmap_drivers PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(splatmap_drivers

@@ -1,6 +1,7 @@
 # splatmap_io: files on disk (atomic writes, trajectories, maps). Used by the CLI and the daemon.
 add_library(splatmap_io STATIC
   io/file_io.cpp
+  io/map_file.cpp
 )
 target_include_directories(splatmap_io PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(splatmap_io PUBLIC splatmap_core PRIVATE splatmap_build_flags)
@@ -10,9 +11,10 @@ add_executable(splatmap
   cli/main.cpp
   cli/eval_commands.cpp
   cli/replay_command.cpp
+  cli/source_options.cpp
 )
 target_compile_definitions(splatmap PRIVATE SPLATMAP_VERSION="${PROJECT_VERSION}")
 target_link_libraries(splatmap PRIVATE
-  splatmap_io splatmap_drivers CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog
+  splatmap_io splatmap_drivers opencv_imgcodecs CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog
   splatmap_build_flags)
 install(TARGETS splatmap RUNTIME DESTINATION bin)

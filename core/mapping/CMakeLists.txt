@@ -1,0 +1,3 @@
+target_sources(splatmap_core PRIVATE
+  depth_seeding.cpp
+)

@@ -1,0 +1,32 @@
+#pragma once
+// Opens a FrameSource from a source spec, the string users type on the command line and in config:
+//   synthetic            the built-in procedural scene (the embedded default)
+//   tum:PATH             a TUM RGB-D folder (also Bonn RGB-D, 7-Scenes / ICL-NUIM conversions)
+//   replica:PATH         a Replica scene in the NICE-SLAM layout
+// Per-kind settings come from SourceConfig; the spec's PATH overrides the path field.
+
+#include <memory>
+#include <string>
+
+#include "drivers/dataset/paced_source.hpp"
+#include "drivers/dataset/replica_source.hpp"
+#include "drivers/dataset/tum_source.hpp"
+#include "drivers/frame_source.hpp"
+#include "drivers/synthetic/synthetic_config.hpp"
+
+namespace splatmap {
+
+struct SourceConfig {
+  std::string spec = "synthetic";  ///< which source, see above
+  SyntheticConfig synthetic;       ///< used by "synthetic"
+  TumConfig tum;                   ///< used by "tum:"
+  ReplicaConfig replica;           ///< used by "replica:"
+  /// Replay pacing. Default: as fast as possible (offline processing and tests); the daemon sets
+  /// real_time for live-like replays.
+  PacingConfig pacing{.real_time = false, .speed = 1.0};
+};
+
+/// Opens the source named by config.spec; the error says what is wrong with the spec or the data.
+Result<std::unique_ptr<FrameSource>> open_source(const SourceConfig& config);
+
+}  // namespace splatmap
