@@ -16,7 +16,7 @@ PACKAGES=(
   # camera drivers
   libv4l-dev v4l-utils linux-libc-dev libcamera-dev libopenni2-dev
   # tests and benchmarks
-  libgtest-dev libgmock-dev libbenchmark-dev python3 python3-venv python3-pip
+  libgtest-dev libgmock-dev libbenchmark-dev python3 python3-venv python3-pip clang-format
 )
 
 SUDO=""

@@ -1,5 +1,6 @@
 # splatmap_drivers: RGB-D sources behind FrameSource (datasets, synthetic scene, cameras).
 add_library(splatmap_drivers STATIC
+  file_read.cpp
   frame_source.cpp
   source_factory.cpp
 )

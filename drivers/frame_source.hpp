@@ -39,10 +39,10 @@ struct SourceStats {
 };
 
 struct SourceInfo {
-  std::string name;                  ///< e.g. "tum:/data/fr1_rpy"
-  PinholeCamera camera;              ///< intrinsics of delivered frames
-  std::optional<int64_t> num_frames; ///< frames in a finite source, if known (bad ones included)
-  double nominal_rate_hz = 30.0;     ///< nominal frame rate
+  std::string name;                   ///< e.g. "tum:/data/fr1_rpy"
+  PinholeCamera camera;               ///< intrinsics of delivered frames
+  std::optional<int64_t> num_frames;  ///< frames in a finite source, if known (bad ones included)
+  double nominal_rate_hz = 30.0;      ///< nominal frame rate
   bool has_ground_truth = false;
 };
 

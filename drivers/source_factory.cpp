@@ -21,7 +21,8 @@ Result<std::unique_ptr<FrameSource>> open_unpaced(const SourceConfig& config) {
     return std::unique_ptr<FrameSource>(std::make_unique<SyntheticSource>(config.synthetic));
   }
   if ((kind == "tum" || kind == "replica") && arg.empty()) {
-    return Error{ErrorCode::kInvalidArgument, "source '" + spec + "' needs a path: " + kind + ":PATH"};
+    return Error{ErrorCode::kInvalidArgument,
+                 "source '" + spec + "' needs a path: " + kind + ":PATH"};
   }
   if (kind == "tum") {
     TumConfig tum = config.tum;

@@ -4,7 +4,7 @@ add_library(splatmap_io STATIC
   io/map_file.cpp
 )
 target_include_directories(splatmap_io PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(splatmap_io PUBLIC splatmap_core PRIVATE splatmap_build_flags)
+target_link_libraries(splatmap_io PUBLIC splatmap_core splatmap_drivers PRIVATE splatmap_build_flags)
 
 # splatmap: the CLI.
 add_executable(splatmap

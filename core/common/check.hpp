@@ -6,13 +6,14 @@
 #include <cstdlib>
 
 namespace splatmap::detail {
-[[noreturn]] inline void check_failed(const char* cond, const char* msg, const char* file, int line) {
+[[noreturn]] inline void check_failed(const char* cond, const char* msg, const char* file,
+                                      int line) {
   std::fprintf(stderr, "SPLATMAP_CHECK(%s) failed at %s:%d: %s\n", cond, file, line, msg);
   std::abort();
 }
 }  // namespace splatmap::detail
 
-#define SPLATMAP_CHECK(cond, msg)                                              \
-  do {                                                                         \
+#define SPLATMAP_CHECK(cond, msg)                                                  \
+  do {                                                                             \
     if (!(cond)) ::splatmap::detail::check_failed(#cond, msg, __FILE__, __LINE__); \
   } while (0)

@@ -1,7 +1,7 @@
 #pragma once
 // Data-parallel loop for core stages. The thread count comes from the caller's config; there is no
-// global pool. Work is split into `num_threads` contiguous chunks, so chunk boundaries (and thus any
-// per-chunk reduction order) depend only on the inputs: results are deterministic.
+// global pool. Work is split into `num_threads` contiguous chunks, so chunk boundaries (and thus
+// any per-chunk reduction order) depend only on the inputs: results are deterministic.
 
 #include <algorithm>
 #include <cstdint>

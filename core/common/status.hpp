@@ -12,17 +12,17 @@ namespace splatmap {
 
 /// Why an operation on external data did not succeed. Stable: counted on the status topic.
 enum class ErrorCode {
-  kMissingFile,      ///< a file named by the data does not exist
-  kUnreadable,       ///< the file exists but cannot be read
-  kCorruptImage,     ///< the image does not decode (bad or truncated PNG/JPEG)
-  kWrongSize,        ///< image size differs from the camera's
-  kBadDepthFormat,   ///< depth is not 16-bit single channel (e.g. 8-bit)
-  kNonMonotonicTime, ///< timestamp not after the previous frame's
-  kMissingDepth,     ///< colour frame without a depth partner within tolerance
-  kParseError,       ///< malformed text or binary file content
-  kInvalidArgument,  ///< a value out of its allowed range
-  kDeviceGone,       ///< a live device vanished
-  kCount             ///< number of codes (for counters)
+  kMissingFile,       ///< a file named by the data does not exist
+  kUnreadable,        ///< the file exists but cannot be read
+  kCorruptImage,      ///< the image does not decode (bad or truncated PNG/JPEG)
+  kWrongSize,         ///< image size differs from the camera's
+  kBadDepthFormat,    ///< depth is not 16-bit single channel (e.g. 8-bit)
+  kNonMonotonicTime,  ///< timestamp not after the previous frame's
+  kMissingDepth,      ///< colour frame without a depth partner within tolerance
+  kParseError,        ///< malformed text or binary file content
+  kInvalidArgument,   ///< a value out of its allowed range
+  kDeviceGone,        ///< a live device vanished
+  kCount              ///< number of codes (for counters)
 };
 
 /// Short stable name of a code, e.g. "corrupt_image".
@@ -39,7 +39,7 @@ struct Error {
 template <class T>
 class Result {
  public:
-  Result(T value) : v_(std::move(value)) {}  // NOLINT(google-explicit-constructor)
+  Result(T value) : v_(std::move(value)) {}      // NOLINT(google-explicit-constructor)
   Result(Error error) : v_(std::move(error)) {}  // NOLINT(google-explicit-constructor)
 
   bool ok() const { return v_.index() == 0; }

@@ -28,7 +28,7 @@ Result<Sim3Transform> umeyama_alignment(const Eigen::Matrix3Xd& p_est,
   const Eigen::Matrix3Xd x = p_est.colwise() - mean_est;
   const Eigen::Matrix3Xd y = p_ref.colwise() - mean_ref;
   const double inv_n = 1.0 / static_cast<double>(n);
-  const double sigma_sq_est = x.squaredNorm() * inv_n;  // Umeyama Eq. 36
+  const double sigma_sq_est = x.squaredNorm() * inv_n;    // Umeyama Eq. 36
   const Eigen::Matrix3d cov = y * x.transpose() * inv_n;  // Umeyama Eq. 38
 
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov, Eigen::ComputeFullU | Eigen::ComputeFullV);
@@ -42,8 +42,8 @@ Result<Sim3Transform> umeyama_alignment(const Eigen::Matrix3Xd& p_est,
 
   Sim3Transform T;
   T.R_ref_est = svd.matrixU() * s.asDiagonal() * svd.matrixV().transpose();  // Eq. 40
-  T.scale = with_scale ? d.dot(s) / sigma_sq_est : 1.0;                         // Eq. 42
-  T.t_ref_est = mean_ref - T.scale * T.R_ref_est * mean_est;                    // Eq. 41
+  T.scale = with_scale ? d.dot(s) / sigma_sq_est : 1.0;                      // Eq. 42
+  T.t_ref_est = mean_ref - T.scale * T.R_ref_est * mean_est;                 // Eq. 41
   return T;
 }
 

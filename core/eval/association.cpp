@@ -36,10 +36,9 @@ std::vector<AssociatedPair> associate_by_time(const Trajectory& reference,
   const bool est_longer = estimate.size() > reference.size();
   const Trajectory& shorter = est_longer ? reference : estimate;
   const Trajectory& longer = est_longer ? estimate : reference;
-  const bool sorted = std::is_sorted(longer.begin(), longer.end(),
-                                     [](const StampedPose& a, const StampedPose& b) {
-                                       return a.t_s < b.t_s;
-                                     });
+  const bool sorted =
+      std::is_sorted(longer.begin(), longer.end(),
+                     [](const StampedPose& a, const StampedPose& b) { return a.t_s < b.t_s; });
   std::vector<AssociatedPair> pairs;
   for (size_t i = 0; i < shorter.size(); ++i) {
     const double t_s = shorter[i].t_s;

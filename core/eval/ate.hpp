@@ -17,8 +17,8 @@ struct AteConfig {
 };
 
 struct AteResult {
-  ErrorStats error_m;         ///< translation errors after alignment, metres
-  Sim3Transform T_ref_est;    ///< the alignment applied (identity without align)
+  ErrorStats error_m;       ///< translation errors after alignment, metres
+  Sim3Transform T_ref_est;  ///< the alignment applied (identity without align)
 };
 
 /// Fails for a bad config, fewer than 3 associated pairs, or degenerate alignment.

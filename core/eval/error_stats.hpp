@@ -9,13 +9,13 @@ namespace splatmap {
 
 /// Statistics in the unit of the errors they summarise.
 struct ErrorStats {
-  double rmse = 0.0;    ///< sqrt(mean(e^2))
+  double rmse = 0.0;  ///< sqrt(mean(e^2))
   double mean = 0.0;
   double median = 0.0;
   double max = 0.0;
   double min = 0.0;
-  double std = 0.0;     ///< population standard deviation
-  size_t count = 0;     ///< number of errors
+  double std = 0.0;  ///< population standard deviation
+  size_t count = 0;  ///< number of errors
 };
 
 /// Statistics of `errors`, which must not be empty.

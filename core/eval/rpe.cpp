@@ -52,9 +52,9 @@ Result<RpeResult> compute_rpe(const Trajectory& reference, const Trajectory& est
     rot_deg.push_back(E.angle() * kDegPerRad);
   }
   if (trans_m.empty()) {
-    return Error{ErrorCode::kInvalidArgument,
-                 "no two of the " + std::to_string(pairs.size()) + " associated poses are " +
-                     std::to_string(config.delta_s) + " s apart"};
+    return Error{ErrorCode::kInvalidArgument, "no two of the " + std::to_string(pairs.size()) +
+                                                  " associated poses are " +
+                                                  std::to_string(config.delta_s) + " s apart"};
   }
   RpeResult result;
   result.translation_m = compute_error_stats(std::move(trans_m));

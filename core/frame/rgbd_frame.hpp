@@ -3,8 +3,8 @@
 // straight into them and buffers can be reused frame to frame (assign with copyTo / create).
 
 #include <cstdint>
-#include <optional>
 #include <opencv2/core.hpp>
+#include <optional>
 
 #include "core/geometry/camera.hpp"
 #include "core/geometry/se3.hpp"
@@ -12,12 +12,13 @@
 namespace splatmap {
 
 struct RgbdFrame {
-  int64_t index = 0;          ///< position in the source's stream, from 0 (skipped frames included)
-  double t_s = 0.0;           ///< capture time, seconds (dataset clock or CLOCK_MONOTONIC)
-  cv::Mat rgb;                ///< [H, W] CV_8UC3, channel order R, G, B
-  cv::Mat depth_m;            ///< [H, W] CV_32FC1, metres along the optical axis; 0 or NaN = invalid
-  cv::Mat mask;               ///< optional [H, W] CV_8UC1 semantic/dynamic mask (non-zero = masked); empty = none
-  PinholeCamera camera;       ///< intrinsics of rgb and depth (registered), distortion already removed
+  int64_t index = 0;  ///< position in the source's stream, from 0 (skipped frames included)
+  double t_s = 0.0;   ///< capture time, seconds (dataset clock or CLOCK_MONOTONIC)
+  cv::Mat rgb;        ///< [H, W] CV_8UC3, channel order R, G, B
+  cv::Mat depth_m;    ///< [H, W] CV_32FC1, metres along the optical axis; 0 or NaN = invalid
+  cv::Mat
+      mask;  ///< optional [H, W] CV_8UC1 semantic/dynamic mask (non-zero = masked); empty = none
+  PinholeCamera camera;  ///< intrinsics of rgb and depth (registered), distortion already removed
   std::optional<SE3> T_w_c_gt;  ///< ground-truth camera-to-world pose, when the source has one
 
   int width() const { return rgb.cols; }

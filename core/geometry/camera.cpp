@@ -23,7 +23,8 @@ Status PinholeCamera::validate() const {
     return bad("camera.fx and camera.fy must be finite and > 0, got " + std::to_string(fx) + ", " +
                std::to_string(fy));
   }
-  if (!std::isfinite(cx) || !std::isfinite(cy)) return bad("camera.cx and camera.cy must be finite");
+  if (!std::isfinite(cx) || !std::isfinite(cy))
+    return bad("camera.cx and camera.cy must be finite");
   for (double d : distortion) {
     if (!std::isfinite(d)) return bad("camera.distortion coefficients must be finite");
   }

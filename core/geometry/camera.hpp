@@ -10,12 +10,12 @@
 namespace splatmap {
 
 struct PinholeCamera {
-  double fx = 525.0;  ///< focal length x, pixels
-  double fy = 525.0;  ///< focal length y, pixels
-  double cx = 319.5;  ///< principal point x, pixels (pixel centres at integers)
-  double cy = 239.5;  ///< principal point y, pixels
-  int width = 640;    ///< image width, pixels
-  int height = 480;   ///< image height, pixels
+  double fx = 525.0;                   ///< focal length x, pixels
+  double fy = 525.0;                   ///< focal length y, pixels
+  double cx = 319.5;                   ///< principal point x, pixels (pixel centres at integers)
+  double cy = 239.5;                   ///< principal point y, pixels
+  int width = 640;                     ///< image width, pixels
+  int height = 480;                    ///< image height, pixels
   std::array<double, 5> distortion{};  ///< k1 k2 p1 p2 k3; all zero = no distortion
 
   bool has_distortion() const;

@@ -1,3 +1,1 @@
-target_sources(splatmap_core PRIVATE
-  depth_seeding.cpp
-)
+target_sources(splatmap_core PRIVATE depth_seeding.cpp)

@@ -43,7 +43,8 @@ int64_t seed_gaussians_from_depth(const RgbdFrame& frame, const SE3& T_w_c,
       if (!(z >= config.min_depth_m && z <= config.max_depth_m)) continue;  // also rejects NaN
       if ((mask_row && mask_row[u]) || (skip_row && skip_row[u])) continue;
       g.mean = (T_w_c * cam.backproject(u, v, z)).cast<float>();
-      g.log_scale.setConstant(static_cast<float>(std::log(config.scale_factor * spacing_per_m * z)));
+      g.log_scale.setConstant(
+          static_cast<float>(std::log(config.scale_factor * spacing_per_m * z)));
       for (int c = 0; c < 3; ++c) g.sh_dc[c] = rgb_to_sh_dc(rgb_row[u][c] / 255.0f);
       map.push_back(g);
       map.stats().created_frame.back() = frame_index;

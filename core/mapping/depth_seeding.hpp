@@ -11,10 +11,10 @@
 namespace splatmap {
 
 struct DepthSeedingConfig {
-  int pixel_stride = 8;          ///< sample every n-th pixel in x and y (>= 1)
-  double min_depth_m = 0.1;      ///< ignore depth below this, metres
-  double max_depth_m = 6.0;      ///< ignore depth beyond this, metres
-  double scale_factor = 0.5;     ///< Gaussian std-dev as a fraction of the grid spacing on the surface
+  int pixel_stride = 8;       ///< sample every n-th pixel in x and y (>= 1)
+  double min_depth_m = 0.1;   ///< ignore depth below this, metres
+  double max_depth_m = 6.0;   ///< ignore depth beyond this, metres
+  double scale_factor = 0.5;  ///< Gaussian std-dev as a fraction of the grid spacing on the surface
   double initial_opacity = 0.9;  ///< opacity of new Gaussians, (0, 1)
 
   /// Checks the fields; the error names the field and its bound.

@@ -1,7 +1,8 @@
 #pragma once
 // Timestamped camera trajectories and the TUM text format
 // ("t_s tx ty tz qx qy qz qw" per line, camera-to-world, '#' comments).
-// Parsing and formatting work on strings; reading and writing files is the caller's job (core has no I/O).
+// Parsing and formatting work on strings; reading and writing files is the caller's job (core has
+// no I/O).
 
 #include <string>
 #include <string_view>

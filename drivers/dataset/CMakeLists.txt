@@ -1,6 +1,5 @@
 # Dataset folders as FrameSources (TUM layout, Replica/NICE-SLAM) and real-time pacing.
 target_sources(splatmap_drivers PRIVATE
-  file_read.cpp
   image_decode.cpp
   tum_camera.cpp
   tum_index.cpp

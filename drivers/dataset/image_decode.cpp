@@ -6,7 +6,7 @@
 #include <opencv2/imgproc.hpp>
 #include <string>
 
-#include "drivers/dataset/file_read.hpp"
+#include "drivers/file_read.hpp"
 
 namespace splatmap {
 namespace {
@@ -14,7 +14,7 @@ namespace {
 // PNG file signature (PNG spec 5.2).
 constexpr std::array<uint8_t, 8> kPngSignature = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
 // The last chunk of every PNG: zero length, type "IEND", CRC (PNG spec 11.2.5).
-constexpr std::array<uint8_t, 12> kPngIendChunk = {0,   0,   0,   0,    'I',  'E',
+constexpr std::array<uint8_t, 12> kPngIendChunk = {0,   0,   0,    0,    'I',  'E',
                                                    'N', 'D', 0xAE, 0x42, 0x60, 0x82};
 // JPEG start-of-image (followed by a marker byte 0xFF) and end-of-image markers.
 constexpr std::array<uint8_t, 3> kJpegStart = {0xFF, 0xD8, 0xFF};
@@ -78,14 +78,14 @@ Status ImageLoader::load_color(const std::filesystem::path& path, cv::Size size,
   return std::nullopt;
 }
 
-Status ImageLoader::load_depth(const std::filesystem::path& path, cv::Size size,
-                               double units_per_m, cv::Mat& depth_m) {
+Status ImageLoader::load_depth(const std::filesystem::path& path, cv::Size size, double units_per_m,
+                               cv::Mat& depth_m) {
   if (Status s = decode(path, cv::IMREAD_UNCHANGED)) return s;
   if (decoded_.type() != CV_16UC1) {
-    return Error{ErrorCode::kBadDepthFormat,
-                 path.string() + ": depth must be 16-bit single channel, got " +
-                     std::to_string(decoded_.elemSize1() * 8) + "-bit x" +
-                     std::to_string(decoded_.channels())};
+    return Error{ErrorCode::kBadDepthFormat, path.string() +
+                                                 ": depth must be 16-bit single channel, got " +
+                                                 std::to_string(decoded_.elemSize1() * 8) +
+                                                 "-bit x" + std::to_string(decoded_.channels())};
   }
   if (Status s = check_size(path, size)) return s;
   decoded_.convertTo(depth_m, CV_32FC1, 1.0 / units_per_m);

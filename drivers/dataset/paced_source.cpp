@@ -29,8 +29,7 @@ ReadResult PacedSource::next(RgbdFrame& frame) {
     return counted(std::move(r));
   }
   const std::chrono::duration<double> offset((frame.t_s - first_t_s_) / config_.speed);
-  std::this_thread::sleep_until(*first_wall_ +
-                                std::chrono::duration_cast<Clock::duration>(offset));
+  std::this_thread::sleep_until(*first_wall_ + std::chrono::duration_cast<Clock::duration>(offset));
   return counted(std::move(r));
 }
 

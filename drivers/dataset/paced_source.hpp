@@ -38,7 +38,7 @@ class PacedSource : public FrameSource {
   std::unique_ptr<FrameSource> inner_;
   PacingConfig config_;
   std::optional<Clock::time_point> first_wall_;  // when the first frame was delivered
-  double first_t_s_ = 0.0;                        // its timestamp
+  double first_t_s_ = 0.0;                       // its timestamp
 };
 
 }  // namespace splatmap

@@ -6,7 +6,7 @@
 #include <sstream>
 #include <string>
 
-#include "drivers/dataset/file_read.hpp"
+#include "drivers/file_read.hpp"
 
 namespace splatmap {
 namespace {
@@ -135,8 +135,8 @@ ReadResult ReplicaSource::next(RgbdFrame& frame) {
   if (Status s = loader_.load_color(results_ / numbered("frame", index, ".jpg"), size, frame.rgb)) {
     return counted(ReadResult::skipped(*s));
   }
-  if (Status s = loader_.load_depth(results_ / numbered("depth", index, ".png"), size,
-                                    depth_scale_, frame.depth_m)) {
+  if (Status s = loader_.load_depth(results_ / numbered("depth", index, ".png"), size, depth_scale_,
+                                    frame.depth_m)) {
     return counted(ReadResult::skipped(*s));
   }
   frame.mask.release();

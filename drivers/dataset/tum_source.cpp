@@ -2,8 +2,8 @@
 
 #include <algorithm>
 
-#include "drivers/dataset/file_read.hpp"
 #include "drivers/dataset/tum_camera.hpp"
+#include "drivers/file_read.hpp"
 
 namespace splatmap {
 namespace {
@@ -29,8 +29,8 @@ struct CameraChoice {
 
 // Preset named by a TUM folder name such as rgbd_dataset_freiburg2_desk.
 Result<PinholeCamera> preset_from_folder_name(const fs::path& root) {
-  const std::string name = root.filename().empty() ? root.parent_path().filename().string()
-                                                   : root.filename().string();
+  const std::string name =
+      root.filename().empty() ? root.parent_path().filename().string() : root.filename().string();
   for (const char* fr : {"1", "2", "3"}) {
     if (name.find(std::string("freiburg") + fr) != std::string::npos) {
       return tum_preset_camera(std::string("fr") + fr);
@@ -169,10 +169,10 @@ ReadResult TumSource::next(RgbdFrame& frame) {
   const TumEntry& entry = entries_[index];
   const std::string rgb_name = (root_ / entry.rgb.path).string();
   if (last_t_s_ && !(entry.rgb.t_s > *last_t_s_)) {
-    return counted(ReadResult::skipped(
-        {ErrorCode::kNonMonotonicTime, rgb_name + ": timestamp " + std::to_string(entry.rgb.t_s) +
-                                           " not after the previous frame's " +
-                                           std::to_string(*last_t_s_)}));
+    return counted(
+        ReadResult::skipped({ErrorCode::kNonMonotonicTime,
+                             rgb_name + ": timestamp " + std::to_string(entry.rgb.t_s) +
+                                 " not after the previous frame's " + std::to_string(*last_t_s_)}));
   }
   if (!entry.depth) {
     return counted(ReadResult::skipped(

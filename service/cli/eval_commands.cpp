@@ -74,16 +74,20 @@ int run_ate(TrajectoryArgs args) {
   args.ate.align = !args.no_align;
   const Result<AteResult> ate = compute_ate(ref, est, args.ate);
   if (!ate) {
-    return fail("ate", args.reference_path + " vs " + args.estimate_path + ": " +
-                           ate.error().to_string());
+    return fail("ate",
+                args.reference_path + " vs " + args.estimate_path + ": " + ate.error().to_string());
   }
   const ErrorStats& s = ate->error_m;
   if (args.json) {
     std::cout << stats_json(s).dump() << "\n";
     return 0;
   }
-  for (auto [name, value] : {std::pair{"rmse", s.rmse}, {"mean", s.mean}, {"median", s.median},
-                             {"max", s.max}, {"min", s.min}, {"std", s.std}}) {
+  for (auto [name, value] : {std::pair{"rmse", s.rmse},
+                             {"mean", s.mean},
+                             {"median", s.median},
+                             {"max", s.max},
+                             {"min", s.min},
+                             {"std", s.std}}) {
     print_line(name, value, "m");
   }
   std::printf("%-15s%zu\n", "count", s.count);
@@ -96,25 +100,29 @@ int run_rpe(const TrajectoryArgs& args) {
   if (!read_trajectories("rpe", args, ref, est)) return kExitBadInput;
   const Result<RpeResult> rpe = compute_rpe(ref, est, args.rpe);
   if (!rpe) {
-    return fail("rpe", args.reference_path + " vs " + args.estimate_path + ": " +
-                           rpe.error().to_string());
+    return fail("rpe",
+                args.reference_path + " vs " + args.estimate_path + ": " + rpe.error().to_string());
   }
   const ErrorStats& t = rpe->translation_m;
   const ErrorStats& r = rpe->rotation_deg;
   if (args.json) {
     const nlohmann::json j = {
-        {"trans_rmse", t.rmse},       {"trans_mean", t.mean},       {"trans_median", t.median},
-        {"trans_max", t.max},         {"rot_rmse_deg", r.rmse},     {"rot_mean_deg", r.mean},
-        {"rot_median_deg", r.median}, {"rot_max_deg", r.max},       {"count", t.count}};
+        {"trans_rmse", t.rmse},       {"trans_mean", t.mean},   {"trans_median", t.median},
+        {"trans_max", t.max},         {"rot_rmse_deg", r.rmse}, {"rot_mean_deg", r.mean},
+        {"rot_median_deg", r.median}, {"rot_max_deg", r.max},   {"count", t.count}};
     std::cout << j.dump() << "\n";
     return 0;
   }
-  for (auto [name, value] : {std::pair{"trans_rmse", t.rmse}, {"trans_mean", t.mean},
-                             {"trans_median", t.median}, {"trans_max", t.max}}) {
+  for (auto [name, value] : {std::pair{"trans_rmse", t.rmse},
+                             {"trans_mean", t.mean},
+                             {"trans_median", t.median},
+                             {"trans_max", t.max}}) {
     print_line(name, value, "m");
   }
-  for (auto [name, value] : {std::pair{"rot_rmse", r.rmse}, {"rot_mean", r.mean},
-                             {"rot_median", r.median}, {"rot_max", r.max}}) {
+  for (auto [name, value] : {std::pair{"rot_rmse", r.rmse},
+                             {"rot_mean", r.mean},
+                             {"rot_median", r.median},
+                             {"rot_max", r.max}}) {
     print_line(name, value, "deg");
   }
   std::printf("%-15s%zu\n", "count", t.count);

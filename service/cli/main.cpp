@@ -1,5 +1,5 @@
-// splatmap: the command-line tool (evaluation, replay of sources, later recording and offline runs).
-// Each command family lives in its own file and registers itself on the app.
+// splatmap: the command-line tool (evaluation, replay of sources, later recording and offline
+// runs). Each command family lives in its own file and registers itself on the app.
 
 #include <CLI/CLI.hpp>
 
@@ -12,6 +12,11 @@ int main(int argc, char** argv) {
   int exit_code = 0;
   splatmap::cli::register_eval_commands(app, exit_code);
   splatmap::cli::register_replay_command(app, exit_code);
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // Prints help/version (exit 0) or the usage error; every usage error exits 2.
+    return app.exit(e) == 0 ? 0 : 2;
+  }
   return exit_code;
 }

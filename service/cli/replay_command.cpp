@@ -6,7 +6,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include <atomic>
 #include <chrono>
+#include <csignal>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
@@ -21,21 +23,27 @@
 namespace splatmap::cli {
 namespace {
 
+// Set by SIGINT/SIGTERM: the replay stops reading and still writes everything it has.
+std::atomic<bool> g_stop_requested{false};
+extern "C" void request_stop(int) { g_stop_requested = true; }
+
 struct ReplayOptions {
   SourceConfig source;
   DepthSeedingConfig seeding;
   std::filesystem::path out_dir = "out";
-  int64_t max_frames = -1;    // -1 = all
-  int seed_every = 30;        // seed the map from every n-th delivered frame with a GT pose
-  int progress_every = 100;   // progress line every n frames
+  int64_t max_frames = -1;   // -1 = all
+  int seed_every = 30;       // seed the map from every n-th delivered frame with a GT pose
+  int progress_every = 100;  // progress line every n frames
 };
 
 nlohmann::json stats_json(const SourceStats& s) {
   nlohmann::json by_code = nlohmann::json::object();
   for (size_t c = 0; c < s.skipped_by_code.size(); ++c) {
-    if (s.skipped_by_code[c] > 0) by_code[error_code_name(static_cast<ErrorCode>(c))] = s.skipped_by_code[c];
+    if (s.skipped_by_code[c] > 0)
+      by_code[error_code_name(static_cast<ErrorCode>(c))] = s.skipped_by_code[c];
   }
-  return {{"frames_delivered", s.frames_delivered}, {"frames_skipped", s.frames_skipped},
+  return {{"frames_delivered", s.frames_delivered},
+          {"frames_skipped", s.frames_skipped},
           {"skipped_by_reason", by_code}};
 }
 
@@ -74,7 +82,14 @@ int run_replay(const ReplayOptions& o) {
   GaussianMap map;
   const auto start = std::chrono::steady_clock::now();
   int64_t n = 0;
+  g_stop_requested = false;
+  std::signal(SIGINT, request_stop);
+  std::signal(SIGTERM, request_stop);
   for (; o.max_frames < 0 || n < o.max_frames; ++n) {
+    if (g_stop_requested) {
+      spdlog::warn("stop requested after {} frames; writing outputs", n);
+      break;
+    }
     const ReadResult r = src.next(frame);
     if (r.status == ReadStatus::kEnd) break;
     if (r.status == ReadStatus::kSkipped) {
@@ -103,6 +118,7 @@ int run_replay(const ReplayOptions& o) {
       {"frames_per_s", elapsed_s > 0 ? stats.frames_delivered / elapsed_s : 0.0},
       {"ground_truth_poses", gt.size()},
       {"map_gaussians", map.size()},
+      {"stopped_early", g_stop_requested.load()},
   };
   if (auto err = write_tum_trajectory_file(o.out_dir / "groundtruth.txt", gt)) {
     spdlog::error("{}", err->to_string());

@@ -5,38 +5,15 @@
 
 #include <cerrno>
 #include <cstring>
-#include <fstream>
-#include <iterator>
 
 namespace splatmap {
 namespace {
-
-template <class Container>
-Result<Container> read_all(const std::filesystem::path& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    return Error{ErrorCode::kMissingFile, path.string() + ": no such file"};
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{ErrorCode::kUnreadable, path.string() + ": " + std::strerror(errno)};
-  Container data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) return Error{ErrorCode::kUnreadable, path.string() + ": read failed"};
-  return data;
-}
 
 Error io_error(const std::filesystem::path& path, const char* what) {
   return Error{ErrorCode::kUnreadable, path.string() + ": " + what + ": " + std::strerror(errno)};
 }
 
 }  // namespace
-
-Result<std::string> read_text_file(const std::filesystem::path& path) {
-  return read_all<std::string>(path);
-}
-
-Result<std::vector<uint8_t>> read_binary_file(const std::filesystem::path& path) {
-  return read_all<std::vector<uint8_t>>(path);
-}
 
 Status write_file_atomic(const std::filesystem::path& path, std::string_view bytes) {
   std::error_code ec;
@@ -71,7 +48,7 @@ Status write_file_atomic(const std::filesystem::path& path, std::string_view byt
 }
 
 Result<Trajectory> read_tum_trajectory_file(const std::filesystem::path& path) {
-  auto text = read_text_file(path);
+  auto text = read_file_text(path);
   if (!text) return text.error();
   auto traj = parse_tum_trajectory(*text);
   if (!traj) return Error{traj.error().code, path.string() + ": " + traj.error().detail};

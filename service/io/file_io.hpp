@@ -1,6 +1,6 @@
 #pragma once
-// Whole-file reads and atomic writes (temp file in the same folder + fsync + rename), so a crash
-// mid-write never leaves a truncated file under the final name.
+// Atomic writes (temp file in the same folder + fsync + rename), so a crash mid-write never
+// leaves a truncated file under the final name; trajectory files. Reads: drivers/file_read.hpp.
 
 #include <cstdint>
 #include <filesystem>
@@ -10,11 +10,9 @@
 
 #include "core/common/status.hpp"
 #include "core/trajectory/trajectory.hpp"
+#include "drivers/file_read.hpp"
 
 namespace splatmap {
-
-Result<std::string> read_text_file(const std::filesystem::path& path);
-Result<std::vector<uint8_t>> read_binary_file(const std::filesystem::path& path);
 
 /// Writes `bytes` to `path` atomically; creates missing parent folders.
 Status write_file_atomic(const std::filesystem::path& path, std::string_view bytes);

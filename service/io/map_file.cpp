@@ -15,10 +15,9 @@ Status write_ply_file(const std::filesystem::path& path, const GaussianMap& map)
 }
 
 Result<GaussianMap> read_ply_file(const std::filesystem::path& path) {
-  auto bytes = read_binary_file(path);
+  auto bytes = read_file_text(path);
   if (!bytes) return bytes.error();
-  auto map =
-      decode_ply(std::string_view(reinterpret_cast<const char*>(bytes->data()), bytes->size()));
+  auto map = decode_ply(*bytes);
   if (!map) return Error{map.error().code, path.string() + ": " + map.error().detail};
   return map;
 }

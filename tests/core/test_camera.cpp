@@ -44,12 +44,14 @@ TEST(PinholeCamera, ValidateNamesTheField) {
 TEST(Undistorter, RestoresStraightLinesOfADistortedImage) {
   // Render an ideal image of a point grid, distort it with the forward model, undistort, compare
   // dot positions with the ideal ones.
-  PinholeCamera cam{517.3, 516.5, 318.6, 255.3, 640, 480, {0.2624, -0.9531, -0.0054, 0.0026, 1.1633}};
+  PinholeCamera cam{
+      517.3, 516.5, 318.6, 255.3, 640, 480, {0.2624, -0.9531, -0.0054, 0.0026, 1.1633}};
   PinholeCamera ideal = cam;
   ideal.distortion = {};
   cv::Mat ideal_img(480, 640, CV_8UC3, cv::Scalar(0, 0, 0));
   for (int v = 40; v < 480; v += 80)
-    for (int u = 40; u < 640; u += 80) cv::circle(ideal_img, {u, v}, 3, cv::Scalar(255, 255, 255), -1);
+    for (int u = 40; u < 640; u += 80)
+      cv::circle(ideal_img, {u, v}, 3, cv::Scalar(255, 255, 255), -1);
   // Distorted image: for each distorted pixel find the ideal pixel by iterating the inverse model.
   cv::Mat map_x(480, 640, CV_32F), map_y(480, 640, CV_32F);
   const auto [k1, k2, p1, p2, k3] = cam.distortion;

@@ -36,9 +36,9 @@ TEST(TumTrajectory, InterpolatesBetweenSamples) {
   auto mid = interpolate_pose(t, 0.25, 2.0);
   ASSERT_TRUE(mid);
   EXPECT_NEAR(mid->translation().x(), 0.5, 1e-12);
-  EXPECT_FALSE(interpolate_pose(t, 0.5, 0.5));   // gap too large
-  EXPECT_FALSE(interpolate_pose(t, 1.5, 2.0));   // outside
-  EXPECT_TRUE(interpolate_pose(t, 1.0, 2.0));    // exactly at the end
+  EXPECT_FALSE(interpolate_pose(t, 0.5, 0.5));  // gap too large
+  EXPECT_FALSE(interpolate_pose(t, 1.5, 2.0));  // outside
+  EXPECT_TRUE(interpolate_pose(t, 1.0, 2.0));   // exactly at the end
   EXPECT_TRUE(interpolate_pose(t, 1.01, 2.0, 0.02));
 }
 

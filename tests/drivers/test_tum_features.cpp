@@ -23,8 +23,8 @@ std::unique_ptr<TumSource> open_tum(const fs::path& root, TumConfig config = {})
 TEST(TumAssociate, TakesNearestDepthWithinTolerance) {
   const std::vector<StampedPath> rgb = {{1.0, "a"}, {2.0, "b"}, {3.0, "c"}, {4.0, "d"}};
   // Unsorted on purpose; 3.0 has candidates 2.985 (nearer) and 3.019.
-  const std::vector<StampedPath> depth = {{3.019, "z3b"}, {1.01, "z1"}, {2.03, "z2"},
-                                          {2.985, "z3a"}, {4.0201, "z4"}};
+  const std::vector<StampedPath> depth = {
+      {3.019, "z3b"}, {1.01, "z1"}, {2.03, "z2"}, {2.985, "z3a"}, {4.0201, "z4"}};
   const auto entries = associate_tum(rgb, depth, 0.02);
   ASSERT_EQ(entries.size(), 4u);
   ASSERT_TRUE(entries[0].depth);
@@ -185,8 +185,8 @@ TEST(TumSource, InterpolatesGroundTruthAndLeavesGapsEmpty) {
   // Frame 0 lies between two samples 0.02 s apart; frame 1 in a 0.2 s gap; frame 2 after the end.
   test::write_text(dir.path() / "groundtruth.txt",
                    "# t tx ty tz qx qy qz qw\n" + std::to_string(t0 + 0.01) + " 2 0 0 0 0 0 1\n" +
-                       std::to_string(t0 - 0.01) + " 1 0 0 0 0 0 1\n" +
-                       std::to_string(t1 + 0.15) + " 3 0 0 0 0 0 1\n");
+                       std::to_string(t0 - 0.01) + " 1 0 0 0 0 0 1\n" + std::to_string(t1 + 0.15) +
+                       " 3 0 0 0 0 0 1\n");
   auto src = open_tum(dir.path());
   ASSERT_TRUE(src);
   EXPECT_TRUE(src->info().has_ground_truth);

@@ -118,8 +118,8 @@ TEST(TumSourceBadInput, NonMonotonicTimestamp) {
     std::string assoc;
     for (int i = 0; i < 5; ++i) {
       const double t = i == 2 ? test::frame_time_s(0) : test::frame_time_s(i);
-      assoc += std::to_string(t) + " " + test::rgb_name(i, ".png") + " " + std::to_string(t) +
-               " " + test::depth_name(i) + "\n";
+      assoc += std::to_string(t) + " " + test::rgb_name(i, ".png") + " " + std::to_string(t) + " " +
+               test::depth_name(i) + "\n";
     }
     test::write_text(r / "associations.txt", assoc);
   });

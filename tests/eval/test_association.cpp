@@ -49,9 +49,9 @@ TEST(Association, EqualLengthsIterateTheEstimateLikeEvo) {
 }
 
 TEST(Association, TiesTakeTheFirstNearestStamp) {
-  EXPECT_EQ(associate({0.25, 0.75}, {0.5}, 1.0), (IndexPairs{{0, 0}}));             // sorted
-  EXPECT_EQ(associate({0.75, 0.25, 2.0}, {0.5}, 1.0), (IndexPairs{{0, 0}}));        // unsorted
-  EXPECT_EQ(associate({0.25, 0.25, 0.75, 1.0}, {0.5, 0.25}, 1.0),                    // duplicates
+  EXPECT_EQ(associate({0.25, 0.75}, {0.5}, 1.0), (IndexPairs{{0, 0}}));       // sorted
+  EXPECT_EQ(associate({0.75, 0.25, 2.0}, {0.5}, 1.0), (IndexPairs{{0, 0}}));  // unsorted
+  EXPECT_EQ(associate({0.25, 0.25, 0.75, 1.0}, {0.5, 0.25}, 1.0),             // duplicates
             (IndexPairs{{0, 0}, {0, 1}}));
 }
 

@@ -36,8 +36,8 @@ TEST(EvalCli, AteJsonReproducesEvo) {
 
 TEST(EvalCli, AteTextHasOneFigurePerLine) {
   SKIP_WITHOUT_DATA(kTrajDir);
-  const RunResult r = run_cli("eval ate " + traj("fr2_desk_groundtruth.txt") + " " +
-                              traj("fr2_desk_ORB.txt"));
+  const RunResult r =
+      run_cli("eval ate " + traj("fr2_desk_groundtruth.txt") + " " + traj("fr2_desk_ORB.txt"));
   ASSERT_EQ(r.exit_code, 0);
   EXPECT_NE(r.output.find("rmse           0.008146 m\n"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("count          2225\n"), std::string::npos) << r.output;
@@ -55,18 +55,17 @@ TEST(EvalCli, MissingFileExitsWithTwoAndNamesIt) {
 TEST(EvalCli, TooFewMatchesExitsWithTwo) {
   SKIP_WITHOUT_DATA(kTrajDir);
   // fr2 desk against fr1 xyz ground truth: no stamps in common.
-  const RunResult r = run_cli("eval ate " + traj("freiburg1_xyz-groundtruth.txt") + " " +
-                                  traj("fr2_desk_ORB.txt"),
-                              true);
+  const RunResult r = run_cli(
+      "eval ate " + traj("freiburg1_xyz-groundtruth.txt") + " " + traj("fr2_desk_ORB.txt"), true);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find("fr2_desk_ORB.txt"), std::string::npos) << r.output;
 }
 
 TEST(EvalCli, RpeJsonHasItsKeys) {
   SKIP_WITHOUT_DATA(kTrajDir);
-  const RunResult r = run_cli("eval rpe --json --delta 1.0 " +
-                              traj("freiburg1_xyz-groundtruth.txt") + " " +
-                              traj("freiburg1_xyz-rgbdslam.txt"));
+  const RunResult r =
+      run_cli("eval rpe --json --delta 1.0 " + traj("freiburg1_xyz-groundtruth.txt") + " " +
+              traj("freiburg1_xyz-rgbdslam.txt"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const nlohmann::json j = nlohmann::json::parse(r.output);
   for (const char* key : {"trans_rmse", "trans_mean", "trans_median", "trans_max", "rot_rmse_deg",

@@ -22,15 +22,14 @@ fs::path fresh_dir(const std::string& name) {
 }
 
 nlohmann::json read_summary(const fs::path& dir) {
-  auto text = read_text_file(dir / "summary.json");
+  auto text = read_file_text(dir / "summary.json");
   return text ? nlohmann::json::parse(*text) : nlohmann::json();
 }
 
 TEST(ReplayCli, SyntheticWritesTrajectoryMapAndSummary) {
   const fs::path out = fresh_dir("synthetic");
-  const auto r = test::run_cli("replay --source synthetic --frames 25 --moving-object --out '" +
-                                   out.string() + "'",
-                               true);
+  const auto r = test::run_cli(
+      "replay --source synthetic --frames 25 --moving-object --out '" + out.string() + "'", true);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   auto traj = read_tum_trajectory_file(out / "groundtruth.txt");
   ASSERT_TRUE(traj) << traj.error().to_string();
@@ -72,11 +71,29 @@ TEST(ReplayCli, TumFolderWithACorruptFrameCountsTheSkip) {
   fs::remove_all(out);
 }
 
+TEST(ReplayCli, InterruptStopsTheReplayAndKeepsTheOutputs) {
+  const fs::path out = fresh_dir("interrupt");
+  // A replay far longer than the 2 s before SIGINT arrives.
+  const auto r = test::run_cli("replay --source synthetic --frames 100000 --out '" +
+                                   out.string() + "'",
+                               true, "timeout --preserve-status -s INT 2");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json s = read_summary(out);
+  EXPECT_TRUE(s.at("stopped_early").get<bool>());
+  const int64_t frames = s.at("frames").at("frames_delivered");
+  EXPECT_GT(frames, 0);
+  EXPECT_LT(frames, 100000);
+  EXPECT_EQ(read_tum_trajectory_file(out / "groundtruth.txt")->size(), static_cast<size_t>(frames));
+  EXPECT_TRUE(read_ply_file(out / "map.ply"));
+  fs::remove_all(out);
+}
+
 TEST(ReplayCli, BadSourceExitsWithCode2AndAMessage) {
   const auto r = test::run_cli("replay --source tum:/nonexistent --out /tmp/x", true);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find("/nonexistent"), std::string::npos) << r.output;
-  EXPECT_NE(test::run_cli("replay --source synthetic --frames 0 --out /tmp/x").exit_code, 0);
+  EXPECT_EQ(test::run_cli("replay --source synthetic --frames 0 --out /tmp/x").exit_code, 2);
+  EXPECT_EQ(test::run_cli("replay --no-such-option").exit_code, 2);
 }
 
 }  // namespace

@@ -14,10 +14,8 @@ struct RunResult {
   std::string output;
 };
 
-/// Runs `splatmap ARGS`; output is stdout only, or stdout + stderr with merge_stderr.
-inline RunResult run_cli(const std::string& args, bool merge_stderr = false) {
-  const std::string cmd =
-      std::string("'") + SPLATMAP_CLI + "' " + args + (merge_stderr ? " 2>&1" : " 2>/dev/null");
+/// Runs a shell command line; returns its exit code and stdout (plus stderr if the line merges it).
+inline RunResult run_shell(const std::string& cmd) {
   RunResult r;
   FILE* pipe = popen(cmd.c_str(), "r");
   if (pipe == nullptr) return r;
@@ -27,6 +25,13 @@ inline RunResult run_cli(const std::string& args, bool merge_stderr = false) {
   const int status = pclose(pipe);
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
+}
+
+/// Runs `PREFIX splatmap ARGS`; output is stdout only, or stdout + stderr with merge_stderr.
+inline RunResult run_cli(const std::string& args, bool merge_stderr = false,
+                         const std::string& prefix = "") {
+  return run_shell(prefix + " '" + SPLATMAP_CLI + "' " + args +
+                   (merge_stderr ? " 2>&1" : " 2>/dev/null"));
 }
 
 }  // namespace splatmap::test

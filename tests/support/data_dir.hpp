@@ -15,9 +15,9 @@ inline std::filesystem::path data_path(const std::string& rel) { return data_dir
 
 }  // namespace splatmap::test
 
-#define SKIP_WITHOUT_DATA(rel)                                                          \
-  do {                                                                                  \
-    if (!std::filesystem::exists(::splatmap::test::data_path(rel)))                     \
-      GTEST_SKIP() << "shared data not found: " << ::splatmap::test::data_path(rel)     \
-                   << " (set -DSPLATMAP_DATA_DIR=...)";                                 \
+#define SKIP_WITHOUT_DATA(rel)                                                      \
+  do {                                                                              \
+    if (!std::filesystem::exists(::splatmap::test::data_path(rel)))                 \
+      GTEST_SKIP() << "shared data not found: " << ::splatmap::test::data_path(rel) \
+                   << " (set -DSPLATMAP_DATA_DIR=...)";                             \
   } while (0)

@@ -1,4 +1,4 @@
-#include "drivers/dataset/file_read.hpp"
+#include "drivers/file_read.hpp"
 
 #include <cerrno>
 #include <cstdio>

@@ -1,5 +1,5 @@
 #pragma once
-// Whole-file reads for dataset sources, telling apart a missing file (kMissingFile) from one that
+// Whole-file reads for sources and tools, telling apart a missing file (kMissingFile) from one that
 // exists but cannot be read, e.g. a directory or no permission (kUnreadable).
 
 #include <cstdint>
