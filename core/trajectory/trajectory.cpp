@@ -1,8 +1,9 @@
 #include "core/trajectory/trajectory.hpp"
 
 #include <algorithm>
+#include <array>
+#include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <cstdlib>
 
 namespace splatmap {
@@ -60,13 +61,23 @@ Result<Trajectory> parse_tum_trajectory(std::string_view text) {
 
 std::string format_tum_trajectory(const Trajectory& trajectory) {
   std::string out = "# timestamp tx ty tz qx qy qz qw\n";
-  char buf[256];
+  std::array<char, 64> buf{};
+  // Appends `v` with `precision` (fixed: digits after the point; general: significant digits).
+  auto append = [&](double v, std::chars_format fmt, int precision, char sep) {
+    const auto res = std::to_chars(buf.data(), buf.data() + buf.size(), v, fmt, precision);
+    out.append(buf.data(), res.ptr);
+    out.push_back(sep);
+  };
+  constexpr int kTimeDecimals = 6;      // microseconds, as in TUM files
+  constexpr int kValueSignificant = 9;  // float-exact, sub-nanometre at room scale
   for (const auto& p : trajectory) {
     const auto& t = p.T_w_c.translation();
     const auto& q = p.T_w_c.rotation();
-    std::snprintf(buf, sizeof(buf), "%.6f %.9g %.9g %.9g %.9g %.9g %.9g %.9g\n", p.t_s, t.x(),
-                  t.y(), t.z(), q.x(), q.y(), q.z(), q.w());
-    out += buf;
+    append(p.t_s, std::chars_format::fixed, kTimeDecimals, ' ');
+    for (double v : {t.x(), t.y(), t.z(), q.x(), q.y(), q.z()}) {
+      append(v, std::chars_format::general, kValueSignificant, ' ');
+    }
+    append(q.w(), std::chars_format::general, kValueSignificant, '\n');
   }
   return out;
 }
