@@ -12,7 +12,7 @@ target_link_libraries(splatmap_core
   PRIVATE splatmap_build_flags)
 
 # Each area adds its sources with target_sources() in its own folder.
-foreach(area map eval mapping)
+foreach(area map eval mapping raster)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

@@ -8,9 +8,10 @@
 //   {C, D, O}(u) = sum_n {c_n, z_n, 1} * alpha_n * prod_{m<n} (1 - alpha_m),
 //   C_final(u) = C(u) + T_final(u) * background.
 // Exact definitions (the reference renderer in tests/support implements the same):
-// - p_c = T_c_w * mean; culled if p_c.z < near_m. Sigma = R S S^T R^T with S = diag(exp(log_scale)),
-//   R from the normalised quaternion. EWA: Sigma2d = J W Sigma W^T J^T + low_pass_px2 * I, W = R_c_w,
-//   J = [fx/z, 0, -fx x/z^2; 0, fy/z, -fy y/z^2] evaluated with x/z and y/z clamped to
+// - p_c = T_c_w * mean; culled if p_c.z < near_m. Sigma = R S S^T R^T with S =
+// diag(exp(log_scale)),
+//   R from the normalised quaternion. EWA: Sigma2d = J W Sigma W^T J^T + low_pass_px2 * I, W =
+//   R_c_w, J = [fx/z, 0, -fx x/z^2; 0, fy/z, -fy y/z^2] evaluated with x/z and y/z clamped to
 //   +-kFrustumClamp * 0.5 * width / fx (and height / fy) as in 3DGS (no gradient through a
 //   clamped coordinate).
 //   conic = Sigma2d^-1; mean2d = (fx x/z + cx, fy y/z + cy); pixel (px, py) is the point (px, py).
@@ -47,12 +48,12 @@ inline constexpr int kTileSize = 16;  ///< tile edge, pixels
 inline constexpr float kFrustumClamp = 1.3f;
 
 struct RasterConfig {
-  float near_m = 0.01f;               ///< Gaussians with camera z below this are culled, metres
-  float low_pass_px2 = 0.3f;          ///< EWA low-pass: added to the 2D covariance diagonal, px^2
-  float alpha_min = 1.0f / 255.0f;    ///< contributions with smaller alpha are skipped
-  float alpha_max = 0.99f;            ///< alpha is clamped to at most this
-  float transmittance_min = 1e-4f;    ///< stop compositing a pixel below this transmittance
-  int num_threads = 2;                ///< worker threads (results do not depend on it)
+  float near_m = 0.01f;             ///< Gaussians with camera z below this are culled, metres
+  float low_pass_px2 = 0.3f;        ///< EWA low-pass: added to the 2D covariance diagonal, px^2
+  float alpha_min = 1.0f / 255.0f;  ///< contributions with smaller alpha are skipped
+  float alpha_max = 0.99f;          ///< alpha is clamped to at most this
+  float transmittance_min = 1e-4f;  ///< stop compositing a pixel below this transmittance
+  int num_threads = 2;              ///< worker threads (results do not depend on it)
 
   /// Checks the fields; the error names the field and its bound.
   Status validate() const;
@@ -61,7 +62,7 @@ struct RasterConfig {
 /// What to render: camera (no distortion) at any pyramid level, pose, background.
 struct RenderView {
   PinholeCamera camera;
-  SE3 T_c_w;                                      ///< world-to-camera
+  SE3 T_c_w;                                             ///< world-to-camera
   Eigen::Vector3f background = Eigen::Vector3f::Zero();  ///< colour where T_final > 0
 };
 
@@ -88,9 +89,9 @@ struct RenderOutput {
   std::vector<float> final_transmittance;  ///< [H, W] T_final
   std::vector<int32_t> last_contributor;   ///< [H, W] count of list entries processed (backward)
   // Per-Gaussian statistics of this render, [N] (N = map size; unused Gaussians get 0).
-  std::vector<uint8_t> visible;            ///< 1 if it contributed to at least one pixel
-  std::vector<float> contribution;         ///< sum over pixels of alpha * T
-  std::vector<float> radius_px;            ///< screen radius of the support ellipse, 0 if culled
+  std::vector<uint8_t> visible;     ///< 1 if it contributed to at least one pixel
+  std::vector<float> contribution;  ///< sum over pixels of alpha * T
+  std::vector<float> radius_px;     ///< screen radius of the support ellipse, 0 if culled
 };
 
 /// dL/d(outputs) at the rendered pixels; a null pointer means a zero gradient for that output.

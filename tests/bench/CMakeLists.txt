@@ -4,3 +4,9 @@ target_include_directories(splatmap_bench_sources PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(splatmap_bench_sources PRIVATE SPLATMAP_DATA_DIR="${SPLATMAP_DATA_DIR}")
 target_link_libraries(splatmap_bench_sources PRIVATE
   splatmap_drivers benchmark::benchmark splatmap_build_flags)
+
+# Rasterizer benchmark (plain program printing a table; --json for one object per row).
+add_executable(splatmap_bench_raster bench_raster.cpp
+  ../support/raster_scenes.cpp ../support/reference_renderer.cpp)
+target_include_directories(splatmap_bench_raster PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(splatmap_bench_raster PRIVATE splatmap_core splatmap_build_flags)

@@ -1,0 +1,96 @@
+#include "core/raster/binning.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include "core/common/check.hpp"
+
+namespace splatmap::raster {
+namespace {
+
+constexpr int kRadixBits = 8;
+constexpr int kRadixBuckets = 1 << kRadixBits;
+constexpr int kKeyBits = 32;
+
+/// Minimum of q on the segment x = const, y in [y0, y1] (dx fixed; convex in dy).
+double edge_min_x(const SupportEllipse& e, double x, double y0, double y1) {
+  const double dx = x - e.mx;
+  const double dy = std::clamp(-e.b * dx / e.c, y0 - e.my, y1 - e.my);
+  return e.a * dx * dx + 2.0 * e.b * dx * dy + e.c * dy * dy;
+}
+
+/// Minimum of q on the segment y = const, x in [x0, x1].
+double edge_min_y(const SupportEllipse& e, double y, double x0, double x1) {
+  const double dy = y - e.my;
+  const double dx = std::clamp(-e.b * dy / e.a, x0 - e.mx, x1 - e.mx);
+  return e.a * dx * dx + 2.0 * e.b * dx * dy + e.c * dy * dy;
+}
+
+}  // namespace
+
+PixelRect support_pixel_rect(const SupportEllipse& e, double cov_xx, double cov_yy, int width,
+                             int height) {
+  const double ex = std::sqrt(e.q_max * cov_xx), ey = std::sqrt(e.q_max * cov_yy);
+  PixelRect r;
+  // Clamp in double before converting so far-away means cannot overflow int.
+  r.x0 = static_cast<int>(std::max(0.0, std::ceil(e.mx - ex)));
+  r.y0 = static_cast<int>(std::max(0.0, std::ceil(e.my - ey)));
+  r.x1 = static_cast<int>(std::min(width - 1.0, std::floor(e.mx + ex)));
+  r.y1 = static_cast<int>(std::min(height - 1.0, std::floor(e.my + ey)));
+  return r;
+}
+
+bool ellipse_hits_rect(const SupportEllipse& e, double x0, double y0, double x1, double y1) {
+  if (e.mx >= x0 && e.mx <= x1 && e.my >= y0 && e.my <= y1) return true;
+  // The convex q attains its minimum over the box on the boundary when the centre is outside.
+  const double q = std::min(std::min(edge_min_x(e, x0, y0, y1), edge_min_x(e, x1, y0, y1)),
+                            std::min(edge_min_y(e, y0, x0, x1), edge_min_y(e, y1, x0, x1)));
+  return q <= e.q_max;
+}
+
+void sort_by_depth(std::vector<int32_t>& ids, DepthSortBuffers& buf) {
+  const size_t n = ids.size();
+  SPLATMAP_CHECK(buf.keys.size() == n, "sort_by_depth: one key per id");
+  buf.keys_tmp.resize(n);
+  buf.ids_tmp.resize(n);
+  for (int shift = 0; shift < kKeyBits; shift += kRadixBits) {
+    std::array<uint32_t, kRadixBuckets> count{};
+    for (size_t i = 0; i < n; ++i) ++count[(buf.keys[i] >> shift) & (kRadixBuckets - 1)];
+    if (n == 0 || count[(buf.keys[0] >> shift) & (kRadixBuckets - 1)] == n) continue;  // one digit
+    uint32_t sum = 0;
+    for (uint32_t& c : count) {
+      const uint32_t here = c;
+      c = sum;
+      sum += here;
+    }
+    for (size_t i = 0; i < n; ++i) {
+      const uint32_t pos = count[(buf.keys[i] >> shift) & (kRadixBuckets - 1)]++;
+      buf.keys_tmp[pos] = buf.keys[i];
+      buf.ids_tmp[pos] = ids[i];
+    }
+    buf.keys.swap(buf.keys_tmp);
+    ids.swap(buf.ids_tmp);
+  }
+}
+
+void TileBins::build_tile_lists(std::span<const int32_t> depth_order, int num_tiles) {
+  const size_t entries = entry_tile.size();
+  tile_start.assign(static_cast<size_t>(num_tiles) + 1, 0);
+  for (const int32_t t : entry_tile) ++tile_start[static_cast<size_t>(t) + 1];
+  for (size_t t = 0; t < static_cast<size_t>(num_tiles); ++t) tile_start[t + 1] += tile_start[t];
+  tile_cursor.assign(tile_start.begin(), tile_start.end() - 1);
+  tile_gauss.resize(entries);
+  entry_pos.resize(entries);
+  for (const int32_t g : depth_order) {
+    const auto gi = static_cast<size_t>(g);
+    for (auto e = static_cast<size_t>(entry_offset[gi]);
+         e < static_cast<size_t>(entry_offset[gi + 1]); ++e) {
+      const int32_t pos = tile_cursor[static_cast<size_t>(entry_tile[e])]++;
+      tile_gauss[static_cast<size_t>(pos)] = g;
+      entry_pos[e] = pos;
+    }
+  }
+}
+
+}  // namespace splatmap::raster

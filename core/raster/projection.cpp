@@ -1,0 +1,87 @@
+#include "core/raster/projection.hpp"
+
+#include <algorithm>
+
+// Pose gradient, and what differs from the GS-SLAM supplement (Sec. 1, Eqs. 14-19):
+// - Eq. 15 has a typo: the (0, 2) entry of dm/dX^c must be -fx x / z^2 (it prints -fx x / z).
+// - Eq. 16 (dX^c/dq) is garbled; we do not use quaternion pose derivatives at all. The pose is
+//   perturbed on the left, T_c_w(xi) = exp(xi) T_c_w, so dp_c/dxi = [I, -[p_c]x] exactly.
+// - The paper drops the covariance term of the pose gradient (Eq. 18, "can be ignored"). We keep
+//   it: Sigma2d depends on the pose through W = R_c_w (dW = [dphi]x W) and through J(p_c); both
+//   terms are in pose_vjp() / project_vjp(), so the pose gradient is exact.
+
+namespace splatmap::raster {
+namespace {
+
+EwaJacobian ewa_jacobian(const ViewParams& view, const Eigen::Vector3d& p_c) {
+  EwaJacobian e;
+  const double inv_z = 1.0 / p_c.z();
+  const double rx = p_c.x() * inv_z, ry = p_c.y() * inv_z;
+  e.ux = std::clamp(rx, -view.lim_x, view.lim_x);
+  e.uy = std::clamp(ry, -view.lim_y, view.lim_y);
+  e.free_x = e.ux == rx;
+  e.free_y = e.uy == ry;
+  e.J << view.fx * inv_z, 0.0, -view.fx * e.ux * inv_z,  //
+      0.0, view.fy * inv_z, -view.fy * e.uy * inv_z;
+  return e;
+}
+
+}  // namespace
+
+Projection project(const ViewParams& view, const Eigen::Vector3d& p_c,
+                   const Eigen::Matrix3d& Sigma) {
+  Projection out;
+  const double inv_z = 1.0 / p_c.z();
+  out.mean2d = {view.fx * p_c.x() * inv_z + view.cx, view.fy * p_c.y() * inv_z + view.cy};
+  out.ewa = ewa_jacobian(view, p_c);
+  out.T = out.ewa.J * view.R_c_w;
+  out.cov2d = out.T * Sigma * out.T.transpose();
+  out.cov2d(0, 1) = out.cov2d(1, 0) = 0.5 * (out.cov2d(0, 1) + out.cov2d(1, 0));
+  out.cov2d.diagonal().array() += view.low_pass_px2;
+  out.conic = out.cov2d.inverse();
+  return out;
+}
+
+ProjectionGrad project_vjp(const ViewParams& view, const Eigen::Vector3d& p_c,
+                           const Eigen::Matrix3d& Sigma, const Projection& proj,
+                           const Eigen::Vector2d& v_mean2d, const Eigen::Matrix2d& v_conic,
+                           double v_depth) {
+  ProjectionGrad g;
+  const EwaJacobian& e = proj.ewa;
+  const Eigen::Matrix<double, 2, 3>& T = proj.T;
+  const Eigen::Matrix2d& conic = proj.conic;
+  // conic = Sigma2d^-1: dL/dSigma2d = -conic v_conic conic.
+  const Eigen::Matrix2d v_cov2d = -conic * v_conic * conic;
+  g.v_Sigma = T.transpose() * v_cov2d * T;
+  const Eigen::Matrix<double, 2, 3> v_T = 2.0 * v_cov2d * T * Sigma;
+  const Eigen::Matrix<double, 2, 3> v_J = v_T * view.R_c_w.transpose();
+  g.v_W = e.J.transpose() * v_T;
+
+  const double x = p_c.x(), y = p_c.y(), inv_z = 1.0 / p_c.z(), inv_z2 = inv_z * inv_z;
+  // J00 = fx/z, J11 = fy/z, J02 = -fx ux/z, J12 = -fy uy/z with u = x/z where not clamped.
+  const double dux_dx = e.free_x ? inv_z : 0.0, dux_dz = e.free_x ? -x * inv_z2 : 0.0;
+  const double duy_dy = e.free_y ? inv_z : 0.0, duy_dz = e.free_y ? -y * inv_z2 : 0.0;
+  g.v_p_c.x() = v_J(0, 2) * (-view.fx * inv_z * dux_dx);
+  g.v_p_c.y() = v_J(1, 2) * (-view.fy * inv_z * duy_dy);
+  g.v_p_c.z() = -view.fx * inv_z2 * v_J(0, 0) - view.fy * inv_z2 * v_J(1, 1) +
+                v_J(0, 2) * view.fx * (e.ux * inv_z2 - inv_z * dux_dz) +
+                v_J(1, 2) * view.fy * (e.uy * inv_z2 - inv_z * duy_dz);
+  // mean2d = (fx x/z + cx, fy y/z + cy) (unclamped) and depth z.
+  g.v_p_c.x() += v_mean2d.x() * view.fx * inv_z;
+  g.v_p_c.y() += v_mean2d.y() * view.fy * inv_z;
+  g.v_p_c.z() += -(v_mean2d.x() * view.fx * x + v_mean2d.y() * view.fy * y) * inv_z2 + v_depth;
+  return g;
+}
+
+Vector6d pose_vjp(const Eigen::Matrix3d& R_c_w, const Eigen::Vector3d& p_c,
+                  const Eigen::Vector3d& v_p_c, const Eigen::Matrix3d& v_W) {
+  Vector6d v_xi;
+  v_xi.head<3>() = v_p_c;
+  // Mean: v^T (-[p_c]x dphi) = (p_c x v)^T dphi. W: dL = sum_ij A_ij [dphi]x_ij, A = v_W W^T.
+  const Eigen::Matrix3d A = v_W * R_c_w.transpose();
+  v_xi.tail<3>() =
+      p_c.cross(v_p_c) + Eigen::Vector3d(A(2, 1) - A(1, 2), A(0, 2) - A(2, 0), A(1, 0) - A(0, 1));
+  return v_xi;
+}
+
+}  // namespace splatmap::raster

@@ -1,0 +1,60 @@
+#pragma once
+// Stage 2 of the rasterizer: EWA projection of one Gaussian (mean, Sigma) to the image, and its
+// VJP to the camera point, to Sigma and to the camera pose (left perturbation, xi = (rho, phi)).
+//   p_c = R_c_w p_w + t_c_w, mean2d = (fx x/z + cx, fy y/z + cy),
+//   Sigma2d = J W Sigma W^T J^T + low_pass I, W = R_c_w, J with x/z, y/z clamped (3DGS).
+
+#include <Eigen/Core>
+
+#include "core/geometry/se3.hpp"
+
+namespace splatmap::raster {
+
+/// Camera and pose of one render, in double.
+struct ViewParams {
+  double fx = 0, fy = 0, cx = 0, cy = 0;  ///< intrinsics, pixels
+  double lim_x = 0, lim_y = 0;            ///< clamp of x/z and y/z in J (kFrustumClamp * half fov)
+  double low_pass_px2 = 0;                ///< added to the Sigma2d diagonal, px^2
+  Eigen::Matrix3d R_c_w = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d t_c_w = Eigen::Vector3d::Zero();
+};
+
+/// EWA Jacobian d(mean2d)/d(p_c) with x/z and y/z clamped.
+struct EwaJacobian {
+  Eigen::Matrix<double, 2, 3> J;
+  double ux = 0, uy = 0;              ///< clamped x/z, y/z
+  bool free_x = true, free_y = true;  ///< false where the ratio was clamped (no gradient)
+};
+
+struct Projection {
+  EwaJacobian ewa;
+  Eigen::Matrix<double, 2, 3> T;  ///< J W
+  Eigen::Vector2d mean2d;         ///< pixels
+  Eigen::Matrix2d cov2d;          ///< Sigma2d including the low-pass term, px^2
+  Eigen::Matrix2d conic;          ///< Sigma2d^-1
+};
+
+/// Projects a Gaussian with camera point p_c (z > 0) and world covariance Sigma.
+Projection project(const ViewParams& view, const Eigen::Vector3d& p_c,
+                   const Eigen::Matrix3d& Sigma);
+
+/// Gradients of project() plus the depth z = p_c.z. Matrix gradients are dL/dM_ij (symmetric
+/// for symmetric M).
+struct ProjectionGrad {
+  Eigen::Vector3d v_p_c = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d v_Sigma = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d v_W = Eigen::Matrix3d::Zero();  ///< dL/dR_c_w through the EWA covariance
+};
+
+/// VJP of project(): v_conic is the symmetric matrix gradient dL/dconic_ij.
+ProjectionGrad project_vjp(const ViewParams& view, const Eigen::Vector3d& p_c,
+                           const Eigen::Matrix3d& Sigma, const Projection& proj,
+                           const Eigen::Vector2d& v_mean2d, const Eigen::Matrix2d& v_conic,
+                           double v_depth);
+
+/// dL/dxi of one Gaussian for T_c_w(xi) = exp(xi) T_c_w: the mean moves as
+/// dp_c/dxi = [I, -[p_c]x] and W = R_c_w as dW = [dphi]x W.
+Vector6d pose_vjp(const Eigen::Matrix3d& R_c_w, const Eigen::Vector3d& p_c,
+                  const Eigen::Vector3d& v_p_c, const Eigen::Matrix3d& v_W);
+
+}  // namespace splatmap::raster

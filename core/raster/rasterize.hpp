@@ -1,0 +1,96 @@
+#pragma once
+// Stage 4 of the rasterizer: per-tile alpha compositing (forward) and its per-pixel backward.
+// Each tile is processed by one thread; its Gaussians are first copied to contiguous arrays
+// (structure of arrays) and pixels are processed kLanes at a time (half a tile row) in loops
+// that GCC auto-vectorises. Per-(tile, Gaussian) results go to a slot per list entry, which the
+// caller sums per Gaussian in tile order, so nothing depends on the thread count.
+
+#include <cstdint>
+#include <vector>
+
+#include "core/raster/rasterizer.hpp"
+
+namespace splatmap::raster {
+
+inline constexpr int kLanes = 4;                           ///< pixels per SIMD segment
+inline constexpr int kSegsPerRow = kTileSize / kLanes;     ///< segments per tile row
+inline constexpr int kTilePixels = kTileSize * kTileSize;  ///< pixels per tile
+inline constexpr int kTileSegs = kTilePixels / kLanes;     ///< segments per tile
+
+/// Backward slot layout: floats per list entry, dL/d(2D quantities) of one Gaussian in one tile.
+enum GradSlot : int {
+  kSlotMeanX,
+  kSlotMeanY,  // dL/dmean2d
+  kSlotConicA,
+  kSlotConicB,
+  kSlotConicC,   // dL/d(a, b, c), q = a dx^2 + 2 b dx dy + c dy^2
+  kSlotOpacity,  // dL/do (after the sigmoid)
+  kSlotColorR,
+  kSlotColorG,
+  kSlotColorB,  // dL/dc (after the clamp)
+  kSlotDepth,   // dL/dz
+  kGradSlotSize
+};
+
+/// One projected Gaussian as the pixel loops use it; one cache line, so gathering a tile's list
+/// touches one line per entry.
+struct alignas(64) ProjectedGaussian {
+  float mx, my;            ///< mean2d, pixels
+  float a, b, c;           ///< conic: q = a dx^2 + 2 b dx dy + c dy^2
+  float opacity;           ///< o = sigmoid(logit)
+  float q_max;             ///< support bound 2 ln(o / alpha_min)
+  float r, g, bl;          ///< colour max(0, 0.5 + C0 sh_dc)
+  float depth;             ///< z in the camera, m
+  int32_t x0, y0, x1, y1;  ///< support bounding box in image pixels (inclusive)
+};
+static_assert(sizeof(ProjectedGaussian) == 64);
+
+/// Read-only inputs shared by all tiles of one render.
+struct TileContext {
+  const ProjectedGaussian* proj = nullptr;  // [N] by map index
+  const int32_t* tile_start = nullptr;      // [tiles + 1] list range of each tile
+  const int32_t* tile_gauss = nullptr;      // [E] Gaussian index of each list entry
+  const uint8_t* pixel_selected = nullptr;  // [H, W] 1 = render; nullptr = all pixels
+  int width = 0, height = 0, tiles_x = 0;
+  float alpha_max = 0, transmittance_min = 0;
+  float background[3] = {0, 0, 0};
+};
+
+/// One tile's Gaussians as contiguous arrays (entry order = depth order).
+struct TileGaussians {
+  std::vector<float> mx, my, a, b, c, op, q_max, r, g, bl, z;  // [n]
+  std::vector<int32_t> x0, x1, y0, y1;  // [n] support bbox in tile pixels, clipped to the tile
+
+  void load(const TileContext& ctx, int tile);
+  int size() const { return static_cast<int>(mx.size()); }
+};
+
+/// Per-thread scratch for one tile at a time.
+struct TileScratch {
+  TileGaussians gs;
+  alignas(64) float T[kTilePixels];        // transmittance
+  alignas(64) float acc[4][kTilePixels];   // forward: R, G, B, depth; backward: v_R, v_G, v_B, v_D
+  alignas(64) float aux[2][kTilePixels];   // backward: v_O and the back-to-front sum P
+  alignas(64) int32_t alive[kTilePixels];  // forward: still compositing
+  alignas(64) int32_t last[kTilePixels];   // list entries up to the last added one
+  alignas(64) float lane_sum[kGradSlotSize][kLanes];  // per-Gaussian per-lane partial sums
+  int32_t seg_count[kTileSegs];  // forward: alive pixels; backward: max of last
+};
+
+/// Composites one tile; writes its pixels of `out` and contribution[e] = sum of alpha * T of
+/// each list entry e of the tile.
+void rasterize_tile_forward(const TileContext& ctx, int tile, TileScratch& s, RenderOutput& out,
+                            float* contribution);  // contribution: [E]
+
+/// Backward of one tile: slots[e * kGradSlotSize + k] for each list entry e of the tile.
+void rasterize_tile_backward(const TileContext& ctx, int tile, const RenderGradInput& grad_in,
+                             const RenderOutput& out, TileScratch& s,
+                             float* slots);  // slots: [E, kGradSlotSize]
+
+/// q = a dx^2 + 2 b dx dy + c dy^2 as (a dx + 2 b dy) dx + c dy^2, with the per-row terms
+/// b2dy = 2 b dy and cdy2 = c dy^2; forward and backward use this same expression.
+inline float quad_form(float a, float b2dy, float cdy2, float dx) {
+  return (a * dx + b2dy) * dx + cdy2;
+}
+
+}  // namespace splatmap::raster

@@ -1,0 +1,134 @@
+#include <algorithm>
+
+#include "core/raster/fast_exp.hpp"
+#include "core/raster/rasterize.hpp"
+
+namespace splatmap::raster {
+namespace {
+
+// Per-lane partial sums of the q-gradient moments, kept in the slots of the 2D quantities they
+// become after the reduction (v_q = dL/dq): sum v_q dx, sum v_q dy, sum v_q dx^2,
+// sum v_q dx dy, sum v_q dy^2.
+constexpr int kSumQdx = kSlotMeanX, kSumQdy = kSlotMeanY, kSumQdxdx = kSlotConicA,
+              kSumQdxdy = kSlotConicB, kSumQdydy = kSlotConicC;
+
+/// Walks Gaussian j of the tile back over one segment, adding its gradients to s.lane_sum.
+void backward_segment(const TileGaussians& gs, int j, int base, float px0, float dy,
+                      float alpha_max, TileScratch& s) {
+  const float mx = gs.mx[j], a = gs.a[j], op = gs.op[j], q_max = gs.q_max[j];
+  const float b2dy = 2.0f * gs.b[j] * dy, dy2 = dy * dy, cdy2 = gs.c[j] * dy2;
+  const float cr = gs.r[j], cg = gs.g[j], cb = gs.bl[j], z = gs.z[j];
+  float* T = s.T + base;
+  float* P = s.aux[1] + base;
+  const float* vr = s.acc[0] + base;
+  const float* vg = s.acc[1] + base;
+  const float* vb = s.acc[2] + base;
+  const float* vd = s.acc[3] + base;
+  const float* vo = s.aux[0] + base;
+  const int32_t* last = s.last + base;
+  auto& sum = s.lane_sum;
+  for (int l = 0; l < kLanes; ++l) {
+    const float dx = (px0 + static_cast<float>(l)) - mx;
+    const float q = quad_form(a, b2dy, cdy2, dx);
+    const float gauss = exp_nonpositive(-0.5f * q);
+    const float raw = op * gauss;
+    const float alpha = std::min(alpha_max, raw);
+    const bool in = (q <= q_max) & (j < last[l]);
+    const float inv = 1.0f / (1.0f - alpha);
+    const float k = vr[l] * cr + vg[l] * cg + vb[l] * cb + vd[l] * z + vo[l];
+    // dL/dalpha = T_before k - P / (1 - alpha), T_before = T_after / (1 - alpha).
+    const float v_alpha = (T[l] * k - P[l]) * inv;
+    const float t_before = T[l] * inv;
+    const float w = in ? alpha * t_before : 0.0f;
+    T[l] = in ? t_before : T[l];
+    P[l] += w * k;
+    sum[kSlotColorR][l] += w * vr[l];
+    sum[kSlotColorG][l] += w * vg[l];
+    sum[kSlotColorB][l] += w * vb[l];
+    sum[kSlotDepth][l] += w * vd[l];
+    // The alpha_max clamp stops the gradient to o and q.
+    const float v_op = (in & (raw <= alpha_max)) ? v_alpha * gauss : 0.0f;
+    sum[kSlotOpacity][l] += v_op;
+    const float v_q = -0.5f * op * v_op;
+    sum[kSumQdx][l] += v_q * dx;
+    sum[kSumQdy][l] += v_q * dy;
+    sum[kSumQdxdx][l] += v_q * dx * dx;
+    sum[kSumQdxdy][l] += v_q * dx * dy;
+    sum[kSumQdydy][l] += v_q * dy2;
+  }
+}
+
+/// Loads the tile's final state and output gradients; returns the largest last contributor.
+int init_tile_pixels(const TileContext& ctx, int x_org, int y_org, const RenderGradInput& in,
+                     const RenderOutput& out, TileScratch& s) {
+  int max_last = 0;
+  for (int seg = 0; seg < kTileSegs; ++seg) {
+    int32_t seg_max = 0;
+    for (int l = 0; l < kLanes; ++l) {
+      const int p = seg * kLanes + l;
+      const int x = x_org + p % kTileSize, y = y_org + p / kTileSize;
+      const bool inside = x < ctx.width && y < ctx.height;
+      const int i = inside ? y * ctx.width + x : 0;
+      s.last[p] = inside ? out.last_contributor[i] : 0;
+      s.T[p] = inside ? out.final_transmittance[i] : 0.0f;
+      for (int k = 0; k < 3; ++k) {
+        s.acc[k][p] = inside && in.v_color != nullptr ? in.v_color[3 * i + k] : 0.0f;
+      }
+      s.acc[3][p] = inside && in.v_depth != nullptr ? in.v_depth[i] : 0.0f;
+      s.aux[0][p] = inside && in.v_alpha != nullptr ? in.v_alpha[i] : 0.0f;
+      s.aux[1][p] = s.T[p] * (s.acc[0][p] * ctx.background[0] + s.acc[1][p] * ctx.background[1] +
+                              s.acc[2][p] * ctx.background[2]);
+      seg_max = std::max(seg_max, s.last[p]);
+    }
+    s.seg_count[seg] = seg_max;
+    max_last = std::max<int>(max_last, seg_max);
+  }
+  return max_last;
+}
+
+/// Sums the lanes (fixed order) into the entry's slot, turning q-moments into 2D gradients.
+void reduce_lanes(const TileGaussians& gs, int j, const TileScratch& s, float* slot) {
+  float total[kGradSlotSize];
+  for (int k = 0; k < kGradSlotSize; ++k) {
+    float t = 0.0f;
+    for (int l = 0; l < kLanes; ++l) t += s.lane_sum[k][l];
+    total[k] = t;
+  }
+  const float a = gs.a[j], b = gs.b[j], c = gs.c[j];
+  // dq/dmean2d = -(2 (a dx + b dy), 2 (b dx + c dy)); dq/d(a, b, c) = (dx^2, 2 dx dy, dy^2).
+  slot[kSlotMeanX] = -2.0f * (a * total[kSumQdx] + b * total[kSumQdy]);
+  slot[kSlotMeanY] = -2.0f * (b * total[kSumQdx] + c * total[kSumQdy]);
+  slot[kSlotConicA] = total[kSumQdxdx];
+  slot[kSlotConicB] = 2.0f * total[kSumQdxdy];
+  slot[kSlotConicC] = total[kSumQdydy];
+  for (int k = kSlotOpacity; k < kGradSlotSize; ++k) slot[k] = total[k];
+}
+
+}  // namespace
+
+void rasterize_tile_backward(const TileContext& ctx, int tile, const RenderGradInput& grad_in,
+                             const RenderOutput& out, TileScratch& s, float* slots) {
+  const int x_org = (tile % ctx.tiles_x) * kTileSize, y_org = (tile / ctx.tiles_x) * kTileSize;
+  const int begin = ctx.tile_start[tile], n = ctx.tile_start[tile + 1] - begin;
+  const int max_last = init_tile_pixels(ctx, x_org, y_org, grad_in, out, s);
+  std::fill(slots + static_cast<size_t>(begin + max_last) * kGradSlotSize,
+            slots + static_cast<size_t>(begin + n) * kGradSlotSize, 0.0f);
+  if (max_last == 0) return;
+  TileGaussians& gs = s.gs;
+  gs.load(ctx, tile);
+  for (int j = max_last - 1; j >= 0; --j) {
+    std::fill(&s.lane_sum[0][0], &s.lane_sum[0][0] + kGradSlotSize * kLanes, 0.0f);
+    for (int row = gs.y0[j]; row <= gs.y1[j]; ++row) {
+      const float dy = static_cast<float>(y_org + row) - gs.my[j];
+      for (int seg = gs.x0[j] / kLanes; seg <= gs.x1[j] / kLanes; ++seg) {
+        const int base = row * kTileSize + seg * kLanes;
+        if (j >= s.seg_count[base / kLanes]) continue;
+        const float px0 = static_cast<float>(x_org + seg * kLanes);
+        backward_segment(gs, j, base, px0, dy, ctx.alpha_max, s);
+      }
+    }
+    reduce_lanes(gs, j, s, slots + static_cast<size_t>(begin + j) * kGradSlotSize);
+  }
+}
+
+}  // namespace splatmap::raster

@@ -1,0 +1,228 @@
+// Rasterizer orchestration, forward: project -> bin -> sort -> tile lists -> composite -> stats.
+#include "core/raster/rasterizer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <string>
+
+#include "core/raster/covariance.hpp"
+#include "core/raster/workspace.hpp"
+
+namespace splatmap::raster {
+namespace {
+
+/// Relative growth of q_max for binning only, so float rounding in the pixel test can never
+/// reach a pixel outside the listed tiles (the pixel loop applies the exact bound).
+constexpr double kBinningSlack = 1e-5;
+
+Error bad(const std::string& field, const std::string& bound, double value) {
+  return Error{ErrorCode::kInvalidArgument,
+               "raster." + field + " must be " + bound + ", got " + std::to_string(value)};
+}
+
+/// Projects Gaussian g; returns its number of listed tiles (0 = culled). Writes proj / ellipse.
+int project_one(const GaussianMap& map, const RasterConfig& cfg, const ViewParams& view,
+                const TileContext& ctx, size_t g, ProjectedGaussian& proj, SupportEllipse& ellipse,
+                float& radius_px) {
+  const float* m = &map.means()[3 * g];
+  const Eigen::Vector3d p_c = view.R_c_w * Eigen::Vector3d(m[0], m[1], m[2]) + view.t_c_w;
+  if (!(p_c.z() >= cfg.near_m)) return 0;
+  const double o = 1.0 / (1.0 + std::exp(-static_cast<double>(map.opacity_logits()[g])));
+  if (o < cfg.alpha_min) return 0;
+  const Projection pr =
+      project(view, p_c, covariance(&map.quats()[4 * g], &map.log_scales()[3 * g]).Sigma);
+  if (!(pr.cov2d.determinant() > 0.0)) return 0;
+  const double q_max = 2.0 * std::log(o / cfg.alpha_min);
+  ellipse = {pr.mean2d.x(),  pr.mean2d.y(),  pr.conic(0, 0),
+             pr.conic(0, 1), pr.conic(1, 1), q_max * (1.0 + kBinningSlack)};
+  const PixelRect rect =
+      support_pixel_rect(ellipse, pr.cov2d(0, 0), pr.cov2d(1, 1), ctx.width, ctx.height);
+  if (rect.empty()) return 0;
+  const int count = for_each_hit_tile(ellipse, rect, kTileSize, ctx.tiles_x, [](int) {});
+  if (count == 0) return 0;
+  proj.mx = static_cast<float>(pr.mean2d.x());
+  proj.my = static_cast<float>(pr.mean2d.y());
+  proj.a = static_cast<float>(pr.conic(0, 0));
+  proj.b = static_cast<float>(pr.conic(0, 1));
+  proj.c = static_cast<float>(pr.conic(1, 1));
+  proj.opacity = static_cast<float>(o);
+  proj.q_max = static_cast<float>(q_max);
+  const float* sh = &map.sh_dc()[3 * g];
+  proj.r = std::max(0.0f, sh_dc_to_rgb(sh[0]));
+  proj.g = std::max(0.0f, sh_dc_to_rgb(sh[1]));
+  proj.bl = std::max(0.0f, sh_dc_to_rgb(sh[2]));
+  proj.depth = static_cast<float>(p_c.z());
+  proj.x0 = rect.x0;
+  proj.y0 = rect.y0;
+  proj.x1 = rect.x1;
+  proj.y1 = rect.y1;
+  const double half_trace = 0.5 * pr.cov2d.trace();
+  const double lambda_max =
+      half_trace + std::sqrt(std::max(0.0, half_trace * half_trace - pr.cov2d.determinant()));
+  radius_px = static_cast<float>(std::sqrt(q_max * lambda_max));
+  return count;
+}
+
+ViewParams make_view(const RenderView& v, const RasterConfig& cfg) {
+  ViewParams p;
+  p.fx = v.camera.fx;
+  p.fy = v.camera.fy;
+  p.cx = v.camera.cx;
+  p.cy = v.camera.cy;
+  p.lim_x = kFrustumClamp * 0.5 * v.camera.width / v.camera.fx;
+  p.lim_y = kFrustumClamp * 0.5 * v.camera.height / v.camera.fy;
+  p.low_pass_px2 = cfg.low_pass_px2;
+  p.R_c_w = v.T_c_w.rotation_matrix();
+  p.t_c_w = v.T_c_w.translation();
+  return p;
+}
+
+void resize_output(RenderOutput& out, int width, int height, size_t n) {
+  const size_t pixels = static_cast<size_t>(width) * static_cast<size_t>(height);
+  out.width = width;
+  out.height = height;
+  out.color.resize(3 * pixels);
+  out.depth.resize(pixels);
+  out.alpha.resize(pixels);
+  out.final_transmittance.resize(pixels);
+  out.last_contributor.resize(pixels);
+  out.visible.assign(n, 0);
+  out.contribution.assign(n, 0.0f);
+  out.radius_px.assign(n, 0.0f);
+}
+
+/// Projects the active Gaussians, lists each in the tiles its support ellipse hits and builds
+/// the per-tile depth-ordered lists.
+void project_and_bin(const GaussianMap& map, const RasterConfig& cfg, RasterWorkspace& w) {
+  const size_t n = map.size();
+  const int threads = cfg.num_threads;
+  TileContext& ctx = w.ctx;
+  w.proj.resize(n);
+  w.ellipse.resize(n);
+  w.bins.entry_offset.assign(n + 1, 0);
+  parallel_for(static_cast<int64_t>(w.active.size()), threads, [&](int64_t i) {
+    const auto g = static_cast<size_t>(w.active[static_cast<size_t>(i)]);
+    w.bins.entry_offset[g + 1] =
+        project_one(map, cfg, w.view, ctx, g, w.proj[g], w.ellipse[g], w.out.radius_px[g]);
+  });
+  w.listed_ids.clear();
+  for (const int32_t g : w.active) {
+    if (w.bins.entry_offset[static_cast<size_t>(g) + 1] > 0) w.listed_ids.push_back(g);
+  }
+  std::partial_sum(w.bins.entry_offset.begin(), w.bins.entry_offset.end(),
+                   w.bins.entry_offset.begin());
+  const size_t entries = static_cast<size_t>(w.bins.entry_offset[n]);
+  w.bins.entry_tile.resize(entries);
+  parallel_for(static_cast<int64_t>(w.listed_ids.size()), threads, [&](int64_t i) {
+    const auto g = static_cast<size_t>(w.listed_ids[static_cast<size_t>(i)]);
+    const ProjectedGaussian& p = w.proj[g];
+    int32_t* out = &w.bins.entry_tile[static_cast<size_t>(w.bins.entry_offset[g])];
+    for_each_hit_tile(w.ellipse[g], PixelRect{p.x0, p.y0, p.x1, p.y1}, kTileSize, ctx.tiles_x,
+                      [&](int tile) { *out++ = tile; });
+  });
+  w.visible_ids.assign(w.listed_ids.begin(), w.listed_ids.end());
+  w.sort_buffers.keys.resize(w.visible_ids.size());
+  for (size_t i = 0; i < w.visible_ids.size(); ++i) {
+    w.sort_buffers.keys[i] = depth_key(w.proj[static_cast<size_t>(w.visible_ids[i])].depth);
+  }
+  sort_by_depth(w.visible_ids, w.sort_buffers);
+  w.bins.build_tile_lists(w.visible_ids, w.num_tiles);
+  ctx.proj = w.proj.data();
+  ctx.tile_start = w.bins.tile_start.data();
+  ctx.tile_gauss = w.bins.tile_gauss.data();
+}
+
+}  // namespace
+
+Status RasterConfig::validate() const {
+  if (!(near_m > 0.0f)) return bad("near_m", "> 0", near_m);
+  if (!(low_pass_px2 > 0.0f)) return bad("low_pass_px2", "> 0", low_pass_px2);
+  if (!(alpha_min > 0.0f && alpha_min < 1.0f)) return bad("alpha_min", "in (0, 1)", alpha_min);
+  if (!(alpha_max >= alpha_min && alpha_max < 1.0f)) {
+    return bad("alpha_max", "in [alpha_min, 1)", alpha_max);
+  }
+  if (!(transmittance_min > 0.0f && transmittance_min < 1.0f)) {
+    return bad("transmittance_min", "in (0, 1)", transmittance_min);
+  }
+  if (num_threads < 1) return bad("num_threads", ">= 1", num_threads);
+  return std::nullopt;
+}
+
+std::vector<int32_t> strided_pixels(int width, int height, int stride, int offset) {
+  SPLATMAP_CHECK(stride >= 1 && offset >= 0, "strided_pixels: stride >= 1, offset >= 0");
+  std::vector<int32_t> ids;
+  for (int y = offset; y < height; y += stride) {
+    for (int x = offset; x < width; x += stride) ids.push_back(y * width + x);
+  }
+  return ids;
+}
+
+Rasterizer::Rasterizer(const RasterConfig& config)
+    : config_(config), ws_(std::make_unique<Workspace>()) {
+  SPLATMAP_CHECK(!config.validate().has_value(), "RasterConfig does not validate");
+  ws_->scratch.resize(static_cast<size_t>(config.num_threads));
+}
+
+Rasterizer::~Rasterizer() = default;
+
+const RenderOutput& Rasterizer::forward(const GaussianMap& map, const RenderView& view,
+                                        const RenderSubset& subset) {
+  Workspace& w = *ws_;
+  const size_t n = map.size();
+  const int width = view.camera.width, height = view.camera.height;
+  SPLATMAP_CHECK(width > 0 && height > 0, "Rasterizer::forward: empty image");
+  w.map = &map;
+  w.view = make_view(view, config_);
+  TileContext& ctx = w.ctx;
+  ctx = TileContext{};
+  ctx.width = width;
+  ctx.height = height;
+  ctx.tiles_x = (width + kTileSize - 1) / kTileSize;
+  w.num_tiles = ctx.tiles_x * ((height + kTileSize - 1) / kTileSize);
+  ctx.alpha_max = config_.alpha_max;
+  ctx.transmittance_min = config_.transmittance_min;
+  for (int k = 0; k < 3; ++k) ctx.background[k] = view.background[k];
+  resize_output(w.out, width, height, n);
+
+  // Gaussians in use, in increasing index order (depth ties then keep the lower index first).
+  if (subset.gaussian_ids.empty()) {
+    w.active.resize(n);
+    std::iota(w.active.begin(), w.active.end(), 0);
+  } else {
+    w.active.assign(subset.gaussian_ids.begin(), subset.gaussian_ids.end());
+    std::sort(w.active.begin(), w.active.end());
+    SPLATMAP_CHECK(w.active.front() >= 0 && static_cast<size_t>(w.active.back()) < n,
+                   "Rasterizer::forward: Gaussian id out of range");
+  }
+  project_and_bin(map, config_, w);
+
+  if (!subset.pixel_ids.empty()) {
+    w.pixel_selected.assign(static_cast<size_t>(width) * static_cast<size_t>(height), 0);
+    for (const int32_t p : subset.pixel_ids) {
+      SPLATMAP_CHECK(p >= 0 && static_cast<size_t>(p) < w.pixel_selected.size(),
+                     "Rasterizer::forward: pixel id out of range");
+      w.pixel_selected[static_cast<size_t>(p)] = 1;
+    }
+    ctx.pixel_selected = w.pixel_selected.data();
+  }
+  const int threads = config_.num_threads;
+  w.contribution_slots.resize(w.bins.entry_tile.size());
+  for_each_tile_dynamic(w.num_tiles, threads, [&](int tile, int worker) {
+    rasterize_tile_forward(ctx, tile, w.scratch[static_cast<size_t>(worker)], w.out,
+                           w.contribution_slots.data());
+  });
+  // Per-Gaussian statistics, summed over the Gaussian's entries in tile order.
+  parallel_for(static_cast<int64_t>(w.listed_ids.size()), threads, [&](int64_t i) {
+    const auto g = static_cast<size_t>(w.listed_ids[static_cast<size_t>(i)]);
+    float sum = 0.0f;
+    for (int32_t e = w.bins.entry_offset[g]; e < w.bins.entry_offset[g + 1]; ++e) {
+      sum += w.contribution_slots[static_cast<size_t>(w.bins.entry_pos[static_cast<size_t>(e)])];
+    }
+    w.out.contribution[g] = sum;
+    w.out.visible[g] = sum > 0.0f ? 1 : 0;
+  });
+  return w.out;
+}
+
+}  // namespace splatmap::raster
