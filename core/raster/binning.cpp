@@ -1,7 +1,6 @@
 #include "core/raster/binning.hpp"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 
 #include "core/common/check.hpp"
@@ -9,7 +8,7 @@
 namespace splatmap::raster {
 namespace {
 
-constexpr int kRadixBits = 8;
+constexpr int kRadixBits = 11;  // 3 passes over a 32-bit key; 8 KiB histogram stays in L1
 constexpr int kRadixBuckets = 1 << kRadixBits;
 constexpr int kKeyBits = 32;
 
@@ -54,18 +53,19 @@ void sort_by_depth(std::vector<int32_t>& ids, DepthSortBuffers& buf) {
   SPLATMAP_CHECK(buf.keys.size() == n, "sort_by_depth: one key per id");
   buf.keys_tmp.resize(n);
   buf.ids_tmp.resize(n);
+  const auto digit = [](uint32_t key, int shift) { return (key >> shift) & (kRadixBuckets - 1); };
   for (int shift = 0; shift < kKeyBits; shift += kRadixBits) {
-    std::array<uint32_t, kRadixBuckets> count{};
-    for (size_t i = 0; i < n; ++i) ++count[(buf.keys[i] >> shift) & (kRadixBuckets - 1)];
-    if (n == 0 || count[(buf.keys[0] >> shift) & (kRadixBuckets - 1)] == n) continue;  // one digit
+    buf.hist.assign(kRadixBuckets, 0);
+    for (size_t i = 0; i < n; ++i) ++buf.hist[digit(buf.keys[i], shift)];
+    if (n == 0 || buf.hist[digit(buf.keys[0], shift)] == n) continue;  // one digit
     uint32_t sum = 0;
-    for (uint32_t& c : count) {
+    for (uint32_t& c : buf.hist) {
       const uint32_t here = c;
       c = sum;
       sum += here;
     }
     for (size_t i = 0; i < n; ++i) {
-      const uint32_t pos = count[(buf.keys[i] >> shift) & (kRadixBuckets - 1)]++;
+      const uint32_t pos = buf.hist[digit(buf.keys[i], shift)]++;
       buf.keys_tmp[pos] = buf.keys[i];
       buf.ids_tmp[pos] = ids[i];
     }
@@ -74,23 +74,50 @@ void sort_by_depth(std::vector<int32_t>& ids, DepthSortBuffers& buf) {
   }
 }
 
-void TileBins::build_tile_lists(std::span<const int32_t> depth_order, int num_tiles) {
+void TileBins::build_tile_lists(std::span<const int32_t> depth_order, int num_tiles,
+                                WorkerPool& pool) {
   const size_t entries = entry_tile.size();
-  tile_start.assign(static_cast<size_t>(num_tiles) + 1, 0);
-  for (const int32_t t : entry_tile) ++tile_start[static_cast<size_t>(t) + 1];
-  for (size_t t = 0; t < static_cast<size_t>(num_tiles); ++t) tile_start[t + 1] += tile_start[t];
-  tile_cursor.assign(tile_start.begin(), tile_start.end() - 1);
-  tile_gauss.resize(entries);
-  entry_pos.resize(entries);
-  for (const int32_t g : depth_order) {
-    const auto gi = static_cast<size_t>(g);
-    for (auto e = static_cast<size_t>(entry_offset[gi]);
-         e < static_cast<size_t>(entry_offset[gi + 1]); ++e) {
-      const int32_t pos = tile_cursor[static_cast<size_t>(entry_tile[e])]++;
-      tile_gauss[static_cast<size_t>(pos)] = g;
-      entry_pos[e] = pos;
+  const auto tiles = static_cast<size_t>(num_tiles);
+  const auto chunks = static_cast<size_t>(pool.num_threads());
+  const auto n = static_cast<int64_t>(depth_order.size());
+  // Entries per (chunk of depth_order, tile); then each chunk writes after the earlier chunks,
+  // so every tile's list is in depth order whatever the chunking.
+  chunk_cursor.assign(chunks * tiles, 0);
+  pool.for_chunks(n, [&](int64_t b, int64_t e, int c) {
+    int32_t* count = &chunk_cursor[static_cast<size_t>(c) * tiles];
+    for (auto i = static_cast<size_t>(b); i < static_cast<size_t>(e); ++i) {
+      const auto g = static_cast<size_t>(depth_order[i]);
+      for (int32_t k = entry_offset[g]; k < entry_offset[g + 1]; ++k) {
+        ++count[static_cast<size_t>(entry_tile[static_cast<size_t>(k)])];
+      }
+    }
+  });
+  tile_start.assign(tiles + 1, 0);
+  int32_t sum = 0;
+  for (size_t t = 0; t < tiles; ++t) {
+    tile_start[t] = sum;
+    for (size_t c = 0; c < chunks; ++c) {
+      const int32_t here = chunk_cursor[c * tiles + t];
+      chunk_cursor[c * tiles + t] = sum;
+      sum += here;
     }
   }
+  tile_start[tiles] = sum;
+  SPLATMAP_CHECK(static_cast<size_t>(sum) == entries, "build_tile_lists: entries not listed");
+  tile_gauss.resize(entries);
+  tile_entry.resize(entries);
+  pool.for_chunks(n, [&](int64_t b, int64_t e, int c) {
+    int32_t* cursor = &chunk_cursor[static_cast<size_t>(c) * tiles];
+    for (auto i = static_cast<size_t>(b); i < static_cast<size_t>(e); ++i) {
+      const int32_t g = depth_order[i];
+      const auto gi = static_cast<size_t>(g);
+      for (int32_t k = entry_offset[gi]; k < entry_offset[gi + 1]; ++k) {
+        const int32_t pos = cursor[static_cast<size_t>(entry_tile[static_cast<size_t>(k)])]++;
+        tile_gauss[static_cast<size_t>(pos)] = g;
+        tile_entry[static_cast<size_t>(pos)] = k;
+      }
+    }
+  });
 }
 
 }  // namespace splatmap::raster

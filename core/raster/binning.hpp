@@ -9,6 +9,8 @@
 #include <span>
 #include <vector>
 
+#include "core/common/worker_pool.hpp"
+
 namespace splatmap::raster {
 
 /// Support ellipse of one projected Gaussian, in pixels.
@@ -52,20 +54,21 @@ int for_each_hit_tile(const SupportEllipse& e, const PixelRect& rect, int tile_s
 struct TileBins {
   std::vector<int32_t> entry_offset;  // [N + 1] entries of Gaussian g: [offset[g], offset[g + 1])
   std::vector<int32_t> entry_tile;    // [E] tile of each entry
-  std::vector<int32_t> entry_pos;     // [E] position of each entry in the tile lists
   std::vector<int32_t> tile_start;    // [tiles + 1] list of tile t: [start[t], start[t + 1])
   std::vector<int32_t> tile_gauss;    // [E] Gaussian at each tile-list position
-  std::vector<int32_t> tile_cursor;   // [tiles] scratch
+  std::vector<int32_t> tile_entry;    // [E] entry (index into entry_tile) at each position
+  std::vector<int32_t> chunk_cursor;  // [threads, tiles] scratch
 
-  /// Fills tile_start, tile_gauss and entry_pos, appending Gaussians in `depth_order` so each
-  /// tile's list is in that order.
-  void build_tile_lists(std::span<const int32_t> depth_order, int num_tiles);
+  /// Fills tile_start, tile_gauss and tile_entry, appending Gaussians in `depth_order` so each
+  /// tile's list is in that order (the same for any thread count).
+  void build_tile_lists(std::span<const int32_t> depth_order, int num_tiles, WorkerPool& pool);
 };
 
 /// Buffers of sort_by_depth(): the caller fills `keys` [V] with depth_key() of each id.
 struct DepthSortBuffers {
   std::vector<uint32_t> keys, keys_tmp;
   std::vector<int32_t> ids_tmp;
+  std::vector<uint32_t> hist;  // [buckets] digit counts
 };
 
 /// Sort key of a positive depth: positive floats order like their bit patterns.

@@ -33,19 +33,16 @@ Covariance covariance(const float* quat, const float* log_scale) {
   c.qn = q / c.q_norm;
   c.R = quat_to_rotation(c.qn);
   c.scale = load_scale(log_scale);
-  const Eigen::Matrix3d M = c.R * c.scale.asDiagonal();
-  c.Sigma = M * M.transpose();
+  c.M = c.R * c.scale.asDiagonal();
   return c;
 }
 
-void covariance_vjp(const Covariance& cov, const Eigen::Matrix3d& v_Sigma, float* v_quat,
+void covariance_vjp(const Covariance& cov, const Eigen::Matrix3d& v_M, float* v_quat,
                     float* v_log_scale) {
   const Eigen::Vector4d& qn = cov.qn;
   const Eigen::Vector3d& s = cov.scale;
   const Eigen::Matrix3d& R = cov.R;
-  const Eigen::Matrix3d M = R * s.asDiagonal();
-  // Sigma = M M^T, v_Sigma symmetric: v_M = 2 v_Sigma M; M = R S.
-  const Eigen::Matrix3d v_M = 2.0 * v_Sigma * M;
+  // M = R S.
   const Eigen::Matrix3d v_R = v_M * s.asDiagonal();
   for (int j = 0; j < 3; ++j) {
     v_log_scale[j] = static_cast<float>(v_M.col(j).dot(R.col(j)) * s[j]);

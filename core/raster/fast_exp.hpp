@@ -24,10 +24,13 @@ inline float exp_nonpositive(float x) {
   const float r = t + kRoundMagic;
   const float k = r - kRoundMagic;
   const float y = (t - k) * kLn2;  // in [-ln2 / 2, ln2 / 2]
-  // Taylor series of e^y to degree 6 (truncation error < 1.3e-7 on the interval).
+  // Taylor series of e^y to degree 6 (truncation error < 1.3e-7 on the interval), evaluated in
+  // Estrin form: a dependency chain of 7 operations instead of Horner's 12, which is what
+  // bounds the pixel loops.
   constexpr float c2 = 1.0f / 2.0f, c3 = 1.0f / 6.0f, c4 = 1.0f / 24.0f, c5 = 1.0f / 120.0f;
   constexpr float c6 = 1.0f / 720.0f;
-  const float p = 1.0f + y * (1.0f + y * (c2 + y * (c3 + y * (c4 + y * (c5 + y * c6)))));
+  const float y2 = y * y;
+  const float p = (1.0f + y) + y2 * ((c2 + c3 * y) + y2 * ((c4 + c5 * y) + c6 * y2));
   const int32_t ki = std::bit_cast<int32_t>(r) - std::bit_cast<int32_t>(kRoundMagic);
   return std::bit_cast<float>(std::bit_cast<int32_t>(p) + ki * (1 << kFloatMantissaBits));
 }

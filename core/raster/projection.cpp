@@ -28,22 +28,27 @@ EwaJacobian ewa_jacobian(const ViewParams& view, const Eigen::Vector3d& p_c) {
 
 }  // namespace
 
-Projection project(const ViewParams& view, const Eigen::Vector3d& p_c,
-                   const Eigen::Matrix3d& Sigma) {
+Projection project(const ViewParams& view, const Eigen::Vector3d& p_c, const Eigen::Matrix3d& M) {
   Projection out;
   const double inv_z = 1.0 / p_c.z();
   out.mean2d = {view.fx * p_c.x() * inv_z + view.cx, view.fy * p_c.y() * inv_z + view.cy};
   out.ewa = ewa_jacobian(view, p_c);
-  out.T = out.ewa.J * view.R_c_w;
-  out.cov2d = out.T * Sigma * out.T.transpose();
-  out.cov2d(0, 1) = out.cov2d(1, 0) = 0.5 * (out.cov2d(0, 1) + out.cov2d(1, 0));
-  out.cov2d.diagonal().array() += view.low_pass_px2;
-  out.conic = out.cov2d.inverse();
+  // T = J W with J's zeros skipped; Sigma2d = K K^T (symmetric by construction).
+  const Eigen::Matrix3d& W = view.R_c_w;
+  out.T.row(0) = out.ewa.J(0, 0) * W.row(0) + out.ewa.J(0, 2) * W.row(2);
+  out.T.row(1) = out.ewa.J(1, 1) * W.row(1) + out.ewa.J(1, 2) * W.row(2);
+  out.K.noalias() = out.T * M;
+  const double xx = out.K.row(0).squaredNorm() + view.low_pass_px2;
+  const double yy = out.K.row(1).squaredNorm() + view.low_pass_px2;
+  const double xy = out.K.row(0).dot(out.K.row(1));
+  out.cov2d << xx, xy, xy, yy;
+  const double inv_det = 1.0 / (xx * yy - xy * xy);
+  out.conic << yy * inv_det, -xy * inv_det, -xy * inv_det, xx * inv_det;
   return out;
 }
 
 ProjectionGrad project_vjp(const ViewParams& view, const Eigen::Vector3d& p_c,
-                           const Eigen::Matrix3d& Sigma, const Projection& proj,
+                           const Eigen::Matrix3d& M, const Projection& proj,
                            const Eigen::Vector2d& v_mean2d, const Eigen::Matrix2d& v_conic,
                            double v_depth) {
   ProjectionGrad g;
@@ -52,10 +57,11 @@ ProjectionGrad project_vjp(const ViewParams& view, const Eigen::Vector3d& p_c,
   const Eigen::Matrix2d& conic = proj.conic;
   // conic = Sigma2d^-1: dL/dSigma2d = -conic v_conic conic.
   const Eigen::Matrix2d v_cov2d = -conic * v_conic * conic;
-  g.v_Sigma = T.transpose() * v_cov2d * T;
-  const Eigen::Matrix<double, 2, 3> v_T = 2.0 * v_cov2d * T * Sigma;
-  const Eigen::Matrix<double, 2, 3> v_J = v_T * view.R_c_w.transpose();
-  g.v_W = e.J.transpose() * v_T;
+  // Sigma2d = K K^T with v_cov2d symmetric: v_K = 2 v_cov2d K; K = T M, T = J W.
+  const Eigen::Matrix<double, 2, 3> v_K = 2.0 * v_cov2d * proj.K;
+  g.v_M = T.transpose() * v_K;
+  g.v_J = v_K * M.transpose() * view.R_c_w.transpose();
+  const Eigen::Matrix<double, 2, 3>& v_J = g.v_J;
 
   const double x = p_c.x(), y = p_c.y(), inv_z = 1.0 / p_c.z(), inv_z2 = inv_z * inv_z;
   // J00 = fx/z, J11 = fy/z, J02 = -fx ux/z, J12 = -fy uy/z with u = x/z where not clamped.
@@ -73,12 +79,13 @@ ProjectionGrad project_vjp(const ViewParams& view, const Eigen::Vector3d& p_c,
   return g;
 }
 
-Vector6d pose_vjp(const Eigen::Matrix3d& R_c_w, const Eigen::Vector3d& p_c,
-                  const Eigen::Vector3d& v_p_c, const Eigen::Matrix3d& v_W) {
+Vector6d pose_vjp(const Eigen::Matrix<double, 2, 3>& J, const Eigen::Vector3d& p_c,
+                  const Eigen::Vector3d& v_p_c, const Eigen::Matrix<double, 2, 3>& v_J) {
   Vector6d v_xi;
   v_xi.head<3>() = v_p_c;
-  // Mean: v^T (-[p_c]x dphi) = (p_c x v)^T dphi. W: dL = sum_ij A_ij [dphi]x_ij, A = v_W W^T.
-  const Eigen::Matrix3d A = v_W * R_c_w.transpose();
+  // Mean: v^T (-[p_c]x dphi) = (p_c x v)^T dphi. W: dL = sum_ij A_ij [dphi]x_ij with
+  // A = v_W W^T = J^T v_T W^T = J^T v_J.
+  const Eigen::Matrix3d A = J.transpose() * v_J;
   v_xi.tail<3>() =
       p_c.cross(v_p_c) + Eigen::Vector3d(A(2, 1) - A(1, 2), A(0, 2) - A(2, 0), A(1, 0) - A(0, 1));
   return v_xi;

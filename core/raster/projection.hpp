@@ -1,8 +1,10 @@
 #pragma once
-// Stage 2 of the rasterizer: EWA projection of one Gaussian (mean, Sigma) to the image, and its
-// VJP to the camera point, to Sigma and to the camera pose (left perturbation, xi = (rho, phi)).
+// Stage 2 of the rasterizer: EWA projection of one Gaussian (mean, Sigma = M M^T) to the image,
+// and its VJP to the camera point, to M and to the camera pose (left perturbation, xi = (rho,
+// phi)).
 //   p_c = R_c_w p_w + t_c_w, mean2d = (fx x/z + cx, fy y/z + cy),
-//   Sigma2d = J W Sigma W^T J^T + low_pass I, W = R_c_w, J with x/z, y/z clamped (3DGS).
+//   Sigma2d = J W Sigma W^T J^T + low_pass I = K K^T + low_pass I, K = J W M, W = R_c_w,
+//   J with x/z, y/z clamped (3DGS).
 
 #include <Eigen/Core>
 
@@ -29,32 +31,31 @@ struct EwaJacobian {
 struct Projection {
   EwaJacobian ewa;
   Eigen::Matrix<double, 2, 3> T;  ///< J W
+  Eigen::Matrix<double, 2, 3> K;  ///< T M, Sigma2d = K K^T + low-pass
   Eigen::Vector2d mean2d;         ///< pixels
   Eigen::Matrix2d cov2d;          ///< Sigma2d including the low-pass term, px^2
   Eigen::Matrix2d conic;          ///< Sigma2d^-1
 };
 
-/// Projects a Gaussian with camera point p_c (z > 0) and world covariance Sigma.
-Projection project(const ViewParams& view, const Eigen::Vector3d& p_c,
-                   const Eigen::Matrix3d& Sigma);
+/// Projects a Gaussian with camera point p_c (z > 0) and world covariance M M^T.
+Projection project(const ViewParams& view, const Eigen::Vector3d& p_c, const Eigen::Matrix3d& M);
 
-/// Gradients of project() plus the depth z = p_c.z. Matrix gradients are dL/dM_ij (symmetric
-/// for symmetric M).
+/// Gradients of project() plus the depth z = p_c.z. Matrix gradients are dL/dX_ij.
 struct ProjectionGrad {
   Eigen::Vector3d v_p_c = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d v_Sigma = Eigen::Matrix3d::Zero();
-  Eigen::Matrix3d v_W = Eigen::Matrix3d::Zero();  ///< dL/dR_c_w through the EWA covariance
+  Eigen::Matrix3d v_M = Eigen::Matrix3d::Zero();
+  Eigen::Matrix<double, 2, 3> v_J = Eigen::Matrix<double, 2, 3>::Zero();  ///< dL/dJ (EWA)
 };
 
 /// VJP of project(): v_conic is the symmetric matrix gradient dL/dconic_ij.
 ProjectionGrad project_vjp(const ViewParams& view, const Eigen::Vector3d& p_c,
-                           const Eigen::Matrix3d& Sigma, const Projection& proj,
+                           const Eigen::Matrix3d& M, const Projection& proj,
                            const Eigen::Vector2d& v_mean2d, const Eigen::Matrix2d& v_conic,
                            double v_depth);
 
 /// dL/dxi of one Gaussian for T_c_w(xi) = exp(xi) T_c_w: the mean moves as
-/// dp_c/dxi = [I, -[p_c]x] and W = R_c_w as dW = [dphi]x W.
-Vector6d pose_vjp(const Eigen::Matrix3d& R_c_w, const Eigen::Vector3d& p_c,
-                  const Eigen::Vector3d& v_p_c, const Eigen::Matrix3d& v_W);
+/// dp_c/dxi = [I, -[p_c]x] and W = R_c_w as dW = [dphi]x W (T = J W, so dL/dW W^T = J^T v_J).
+Vector6d pose_vjp(const Eigen::Matrix<double, 2, 3>& J, const Eigen::Vector3d& p_c,
+                  const Eigen::Vector3d& v_p_c, const Eigen::Matrix<double, 2, 3>& v_J);
 
 }  // namespace splatmap::raster

@@ -2,8 +2,9 @@
 // Stage 4 of the rasterizer: per-tile alpha compositing (forward) and its per-pixel backward.
 // Each tile is processed by one thread; its Gaussians are first copied to contiguous arrays
 // (structure of arrays) and pixels are processed kLanes at a time (half a tile row) in loops
-// that GCC auto-vectorises. Per-(tile, Gaussian) results go to a slot per list entry, which the
-// caller sums per Gaussian in tile order, so nothing depends on the thread count.
+// that GCC auto-vectorises. Per-(tile, Gaussian) results go to the slot of that entry, stored
+// Gaussian-major (ctx.tile_entry), so the caller sums each Gaussian's slots contiguously in tile
+// order and nothing depends on the thread count.
 
 #include <cstdint>
 #include <vector>
@@ -49,7 +50,8 @@ static_assert(sizeof(ProjectedGaussian) == 64);
 struct TileContext {
   const ProjectedGaussian* proj = nullptr;  // [N] by map index
   const int32_t* tile_start = nullptr;      // [tiles + 1] list range of each tile
-  const int32_t* tile_gauss = nullptr;      // [E] Gaussian index of each list entry
+  const int32_t* tile_gauss = nullptr;      // [E] Gaussian index at each list position
+  const int32_t* tile_entry = nullptr;      // [E] entry index (Gaussian-major) at each position
   const uint8_t* pixel_selected = nullptr;  // [H, W] 1 = render; nullptr = all pixels
   int width = 0, height = 0, tiles_x = 0;
   float alpha_max = 0, transmittance_min = 0;
@@ -65,6 +67,10 @@ struct TileGaussians {
   int size() const { return static_cast<int>(mx.size()); }
 };
 
+/// Per-lane partial sums of one Gaussian in one tile (a local of the tile loop, so the compiler
+/// can keep it in registers across segments).
+using LaneSums = float[kGradSlotSize][kLanes];
+
 /// Per-thread scratch for one tile at a time.
 struct TileScratch {
   TileGaussians gs;
@@ -73,16 +79,15 @@ struct TileScratch {
   alignas(64) float aux[2][kTilePixels];   // backward: v_O and the back-to-front sum P
   alignas(64) int32_t alive[kTilePixels];  // forward: still compositing
   alignas(64) int32_t last[kTilePixels];   // list entries up to the last added one
-  alignas(64) float lane_sum[kGradSlotSize][kLanes];  // per-Gaussian per-lane partial sums
-  int32_t seg_count[kTileSegs];  // forward: alive pixels; backward: max of last
+  int32_t seg_count[kTileSegs];            // forward: alive pixels; backward: max of last
 };
 
 /// Composites one tile; writes its pixels of `out` and contribution[e] = sum of alpha * T of
-/// each list entry e of the tile.
+/// each entry e (ctx.tile_entry of a list position) of the tile.
 void rasterize_tile_forward(const TileContext& ctx, int tile, TileScratch& s, RenderOutput& out,
                             float* contribution);  // contribution: [E]
 
-/// Backward of one tile: slots[e * kGradSlotSize + k] for each list entry e of the tile.
+/// Backward of one tile: slots[e * kGradSlotSize + k] for each entry e of the tile.
 void rasterize_tile_backward(const TileContext& ctx, int tile, const RenderGradInput& grad_in,
                              const RenderOutput& out, TileScratch& s,
                              float* slots);  // slots: [E, kGradSlotSize]

@@ -12,9 +12,9 @@ namespace {
 constexpr int kSumQdx = kSlotMeanX, kSumQdy = kSlotMeanY, kSumQdxdx = kSlotConicA,
               kSumQdxdy = kSlotConicB, kSumQdydy = kSlotConicC;
 
-/// Walks Gaussian j of the tile back over one segment, adding its gradients to s.lane_sum.
+/// Walks Gaussian j of the tile back over one segment, adding its gradients to sum.
 void backward_segment(const TileGaussians& gs, int j, int base, float px0, float dy,
-                      float alpha_max, TileScratch& s) {
+                      float alpha_max, TileScratch& s, LaneSums& sum) {
   const float mx = gs.mx[j], a = gs.a[j], op = gs.op[j], q_max = gs.q_max[j];
   const float b2dy = 2.0f * gs.b[j] * dy, dy2 = dy * dy, cdy2 = gs.c[j] * dy2;
   const float cr = gs.r[j], cg = gs.g[j], cb = gs.bl[j], z = gs.z[j];
@@ -26,7 +26,6 @@ void backward_segment(const TileGaussians& gs, int j, int base, float px0, float
   const float* vd = s.acc[3] + base;
   const float* vo = s.aux[0] + base;
   const int32_t* last = s.last + base;
-  auto& sum = s.lane_sum;
   for (int l = 0; l < kLanes; ++l) {
     const float dx = (px0 + static_cast<float>(l)) - mx;
     const float q = quad_form(a, b2dy, cdy2, dx);
@@ -87,11 +86,11 @@ int init_tile_pixels(const TileContext& ctx, int x_org, int y_org, const RenderG
 }
 
 /// Sums the lanes (fixed order) into the entry's slot, turning q-moments into 2D gradients.
-void reduce_lanes(const TileGaussians& gs, int j, const TileScratch& s, float* slot) {
+void reduce_lanes(const TileGaussians& gs, int j, const LaneSums& sum, float* slot) {
   float total[kGradSlotSize];
   for (int k = 0; k < kGradSlotSize; ++k) {
     float t = 0.0f;
-    for (int l = 0; l < kLanes; ++l) t += s.lane_sum[k][l];
+    for (int l = 0; l < kLanes; ++l) t += sum[k][l];
     total[k] = t;
   }
   const float a = gs.a[j], b = gs.b[j], c = gs.c[j];
@@ -111,23 +110,26 @@ void rasterize_tile_backward(const TileContext& ctx, int tile, const RenderGradI
   const int x_org = (tile % ctx.tiles_x) * kTileSize, y_org = (tile / ctx.tiles_x) * kTileSize;
   const int begin = ctx.tile_start[tile], n = ctx.tile_start[tile + 1] - begin;
   const int max_last = init_tile_pixels(ctx, x_org, y_org, grad_in, out, s);
-  std::fill(slots + static_cast<size_t>(begin + max_last) * kGradSlotSize,
-            slots + static_cast<size_t>(begin + n) * kGradSlotSize, 0.0f);
+  for (int j = max_last; j < n; ++j) {
+    std::fill_n(slots + static_cast<size_t>(ctx.tile_entry[begin + j]) * kGradSlotSize,
+                kGradSlotSize, 0.0f);
+  }
   if (max_last == 0) return;
   TileGaussians& gs = s.gs;
   gs.load(ctx, tile);
   for (int j = max_last - 1; j >= 0; --j) {
-    std::fill(&s.lane_sum[0][0], &s.lane_sum[0][0] + kGradSlotSize * kLanes, 0.0f);
+    alignas(16) LaneSums sum = {};
     for (int row = gs.y0[j]; row <= gs.y1[j]; ++row) {
       const float dy = static_cast<float>(y_org + row) - gs.my[j];
       for (int seg = gs.x0[j] / kLanes; seg <= gs.x1[j] / kLanes; ++seg) {
         const int base = row * kTileSize + seg * kLanes;
         if (j >= s.seg_count[base / kLanes]) continue;
         const float px0 = static_cast<float>(x_org + seg * kLanes);
-        backward_segment(gs, j, base, px0, dy, ctx.alpha_max, s);
+        backward_segment(gs, j, base, px0, dy, ctx.alpha_max, s, sum);
       }
     }
-    reduce_lanes(gs, j, s, slots + static_cast<size_t>(begin + j) * kGradSlotSize);
+    reduce_lanes(gs, j, sum,
+                 slots + static_cast<size_t>(ctx.tile_entry[begin + j]) * kGradSlotSize);
   }
 }
 

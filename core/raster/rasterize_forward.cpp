@@ -6,12 +6,25 @@
 namespace splatmap::raster {
 namespace {
 
+/// Entries ahead that TileGaussians::load prefetches (covers a memory latency at its pace).
+constexpr int kLoadPrefetch = 8;
+
+/// Cache hint (GCC / Clang on any target); a no-op elsewhere. Never changes results.
+inline void prefetch(const void* p) {
+#if defined(__GNUC__)
+  __builtin_prefetch(p);
+#else
+  (void)p;
+#endif
+}
+
 /// Pixel index inside the tile of lane 0 of segment `seg` in tile row `row`.
 constexpr int seg_base(int row, int seg) { return row * kTileSize + seg * kLanes; }
 
-/// Composites Gaussian j of the tile onto one segment; returns the number of lanes still alive.
+/// Composites Gaussian j of the tile onto one segment, adding alpha * T to contrib [kLanes];
+/// returns the number of lanes still alive.
 int forward_segment(const TileGaussians& gs, int j, int base, float px0, float dy, float alpha_max,
-                    float transmittance_min, TileScratch& s) {
+                    float transmittance_min, TileScratch& s, float* contrib) {
   const float mx = gs.mx[j], a = gs.a[j], op = gs.op[j], q_max = gs.q_max[j];
   const float b2dy = 2.0f * gs.b[j] * dy, cdy2 = gs.c[j] * dy * dy;
   const float cr = gs.r[j], cg = gs.g[j], cb = gs.bl[j], z = gs.z[j];
@@ -23,7 +36,6 @@ int forward_segment(const TileGaussians& gs, int j, int base, float px0, float d
   float* D = s.acc[3] + base;
   int32_t* alive = s.alive + base;
   int32_t* last = s.last + base;
-  float* contrib = s.lane_sum[0];
   int32_t n_alive = 0;
   for (int l = 0; l < kLanes; ++l) {
     const float dx = (px0 + static_cast<float>(l)) - mx;
@@ -96,6 +108,9 @@ void TileGaussians::load(const TileContext& ctx, int tile) {
   for (auto* v : {&x0, &x1, &y0, &y1}) v->resize(n);
   const int x_org = (tile % ctx.tiles_x) * kTileSize, y_org = (tile / ctx.tiles_x) * kTileSize;
   for (int j = 0; j < n; ++j) {
+    // The gather is random in the map order: fetch a few entries ahead (a hint; no effect on
+    // results).
+    if (j + kLoadPrefetch < n) prefetch(&ctx.proj[ctx.tile_gauss[begin + j + kLoadPrefetch]]);
     const ProjectedGaussian& p = ctx.proj[ctx.tile_gauss[begin + j]];
     mx[j] = p.mx;
     my[j] = p.my;
@@ -125,7 +140,7 @@ void rasterize_tile_forward(const TileContext& ctx, int tile, TileScratch& s, Re
   const int n = gs.size();
   int j = 0;
   for (; j < n && live_segs > 0; ++j) {
-    std::fill(s.lane_sum[0], s.lane_sum[0] + kLanes, 0.0f);
+    alignas(16) float lane_contrib[kLanes] = {};
     for (int row = gs.y0[j]; row <= gs.y1[j]; ++row) {
       const float dy = static_cast<float>(y_org + row) - gs.my[j];
       for (int seg = gs.x0[j] / kLanes; seg <= gs.x1[j] / kLanes; ++seg) {
@@ -133,15 +148,16 @@ void rasterize_tile_forward(const TileContext& ctx, int tile, TileScratch& s, Re
         int32_t& count = s.seg_count[base / kLanes];
         if (count == 0) continue;
         const float px0 = static_cast<float>(x_org + seg * kLanes);
-        count = forward_segment(gs, j, base, px0, dy, ctx.alpha_max, ctx.transmittance_min, s);
+        count = forward_segment(gs, j, base, px0, dy, ctx.alpha_max, ctx.transmittance_min, s,
+                                lane_contrib);
         live_segs -= count == 0 ? 1 : 0;
       }
     }
     float sum = 0.0f;
-    for (int l = 0; l < kLanes; ++l) sum += s.lane_sum[0][l];
-    contribution[begin + j] = sum;
+    for (int l = 0; l < kLanes; ++l) sum += lane_contrib[l];
+    contribution[ctx.tile_entry[begin + j]] = sum;
   }
-  for (; j < n; ++j) contribution[begin + j] = 0.0f;
+  for (; j < n; ++j) contribution[ctx.tile_entry[begin + j]] = 0.0f;
   write_tile_pixels(ctx, x_org, y_org, s, out);
 }
 

@@ -21,17 +21,18 @@ Error bad(const std::string& field, const std::string& bound, double value) {
                "raster." + field + " must be " + bound + ", got " + std::to_string(value)};
 }
 
-/// Projects Gaussian g; returns its number of listed tiles (0 = culled). Writes proj / ellipse.
+/// Projects Gaussian g; returns its number of listed tiles (0 = culled). Writes proj, ellipse
+/// and the first kCachedTiles hit tiles.
 int project_one(const GaussianMap& map, const RasterConfig& cfg, const ViewParams& view,
                 const TileContext& ctx, size_t g, ProjectedGaussian& proj, SupportEllipse& ellipse,
-                float& radius_px) {
+                CachedTiles& cached, float& radius_px) {
   const float* m = &map.means()[3 * g];
   const Eigen::Vector3d p_c = view.R_c_w * Eigen::Vector3d(m[0], m[1], m[2]) + view.t_c_w;
   if (!(p_c.z() >= cfg.near_m)) return 0;
   const double o = 1.0 / (1.0 + std::exp(-static_cast<double>(map.opacity_logits()[g])));
   if (o < cfg.alpha_min) return 0;
   const Projection pr =
-      project(view, p_c, covariance(&map.quats()[4 * g], &map.log_scales()[3 * g]).Sigma);
+      project(view, p_c, covariance(&map.quats()[4 * g], &map.log_scales()[3 * g]).M);
   if (!(pr.cov2d.determinant() > 0.0)) return 0;
   const double q_max = 2.0 * std::log(o / cfg.alpha_min);
   ellipse = {pr.mean2d.x(),  pr.mean2d.y(),  pr.conic(0, 0),
@@ -39,7 +40,10 @@ int project_one(const GaussianMap& map, const RasterConfig& cfg, const ViewParam
   const PixelRect rect =
       support_pixel_rect(ellipse, pr.cov2d(0, 0), pr.cov2d(1, 1), ctx.width, ctx.height);
   if (rect.empty()) return 0;
-  const int count = for_each_hit_tile(ellipse, rect, kTileSize, ctx.tiles_x, [](int) {});
+  int k = 0;
+  const int count = for_each_hit_tile(ellipse, rect, kTileSize, ctx.tiles_x, [&](int tile) {
+    if (k < kCachedTiles) cached.tile[k++] = tile;
+  });
   if (count == 0) return 0;
   proj.mx = static_cast<float>(pr.mean2d.x());
   proj.my = static_cast<float>(pr.mean2d.y());
@@ -92,45 +96,70 @@ void resize_output(RenderOutput& out, int width, int height, size_t n) {
   out.radius_px.assign(n, 0.0f);
 }
 
+/// Tile entries of listed Gaussian g (its cached tiles, or the ellipse test again).
+void fill_entries(RasterWorkspace& w, size_t g) {
+  const ProjectedGaussian& p = w.proj[g];
+  int32_t* out = &w.bins.entry_tile[static_cast<size_t>(w.bins.entry_offset[g])];
+  const int count = w.bins.entry_offset[g + 1] - w.bins.entry_offset[g];
+  if (count <= kCachedTiles) {
+    std::copy_n(w.cached_tiles[g].tile, count, out);
+    return;
+  }
+  for_each_hit_tile(w.ellipse[g], PixelRect{p.x0, p.y0, p.x1, p.y1}, kTileSize, w.ctx.tiles_x,
+                    [&](int tile) { *out++ = tile; });
+}
+
+/// visible_ids = listed_ids sorted by depth (ties: lower index first).
+void sort_listed(RasterWorkspace& w) {
+  w.visible_ids.assign(w.listed_ids.begin(), w.listed_ids.end());
+  w.sort_buffers.keys.resize(w.visible_ids.size());
+  for (size_t k = 0; k < w.visible_ids.size(); ++k) {
+    w.sort_buffers.keys[k] = depth_key(w.proj[static_cast<size_t>(w.visible_ids[k])].depth);
+  }
+  sort_by_depth(w.visible_ids, w.sort_buffers);
+}
+
 /// Projects the active Gaussians, lists each in the tiles its support ellipse hits and builds
 /// the per-tile depth-ordered lists.
 void project_and_bin(const GaussianMap& map, const RasterConfig& cfg, RasterWorkspace& w) {
   const size_t n = map.size();
-  const int threads = cfg.num_threads;
+  WorkerPool& pool = *w.pool;
   TileContext& ctx = w.ctx;
   w.proj.resize(n);
   w.ellipse.resize(n);
+  w.cached_tiles.resize(n);
   w.bins.entry_offset.assign(n + 1, 0);
-  parallel_for(static_cast<int64_t>(w.active.size()), threads, [&](int64_t i) {
+  pool.for_each_blocked(static_cast<int64_t>(w.active.size()), kGaussianBlock, [&](int64_t i) {
     const auto g = static_cast<size_t>(w.active[static_cast<size_t>(i)]);
-    w.bins.entry_offset[g + 1] =
-        project_one(map, cfg, w.view, ctx, g, w.proj[g], w.ellipse[g], w.out.radius_px[g]);
+    w.bins.entry_offset[g + 1] = project_one(map, cfg, w.view, ctx, g, w.proj[g], w.ellipse[g],
+                                             w.cached_tiles[g], w.out.radius_px[g]);
   });
-  w.listed_ids.clear();
+  w.listed_ids.resize(w.active.size());
+  size_t listed_count = 0;  // branch-free compaction: listing is unpredictable per Gaussian
   for (const int32_t g : w.active) {
-    if (w.bins.entry_offset[static_cast<size_t>(g) + 1] > 0) w.listed_ids.push_back(g);
+    w.listed_ids[listed_count] = g;
+    listed_count += w.bins.entry_offset[static_cast<size_t>(g) + 1] > 0 ? 1 : 0;
   }
+  w.listed_ids.resize(listed_count);
   std::partial_sum(w.bins.entry_offset.begin(), w.bins.entry_offset.end(),
                    w.bins.entry_offset.begin());
-  const size_t entries = static_cast<size_t>(w.bins.entry_offset[n]);
-  w.bins.entry_tile.resize(entries);
-  parallel_for(static_cast<int64_t>(w.listed_ids.size()), threads, [&](int64_t i) {
-    const auto g = static_cast<size_t>(w.listed_ids[static_cast<size_t>(i)]);
-    const ProjectedGaussian& p = w.proj[g];
-    int32_t* out = &w.bins.entry_tile[static_cast<size_t>(w.bins.entry_offset[g])];
-    for_each_hit_tile(w.ellipse[g], PixelRect{p.x0, p.y0, p.x1, p.y1}, kTileSize, ctx.tiles_x,
-                      [&](int tile) { *out++ = tile; });
+  w.bins.entry_tile.resize(static_cast<size_t>(w.bins.entry_offset[n]));
+  // The (serial) depth sort and the tile entries are independent: one thread sorts while the
+  // others fill entries.
+  constexpr int64_t kSortTask = 0;
+  const auto listed = static_cast<int64_t>(w.listed_ids.size());
+  pool.for_each_dynamic(1 + (listed + kGaussianBlock - 1) / kGaussianBlock, [&](int64_t task, int) {
+    if (task == kSortTask) return sort_listed(w);
+    for (int64_t i = (task - 1) * kGaussianBlock; i < std::min(listed, task * kGaussianBlock);
+         ++i) {
+      fill_entries(w, static_cast<size_t>(w.listed_ids[static_cast<size_t>(i)]));
+    }
   });
-  w.visible_ids.assign(w.listed_ids.begin(), w.listed_ids.end());
-  w.sort_buffers.keys.resize(w.visible_ids.size());
-  for (size_t i = 0; i < w.visible_ids.size(); ++i) {
-    w.sort_buffers.keys[i] = depth_key(w.proj[static_cast<size_t>(w.visible_ids[i])].depth);
-  }
-  sort_by_depth(w.visible_ids, w.sort_buffers);
-  w.bins.build_tile_lists(w.visible_ids, w.num_tiles);
+  w.bins.build_tile_lists(w.visible_ids, w.num_tiles, pool);
   ctx.proj = w.proj.data();
   ctx.tile_start = w.bins.tile_start.data();
   ctx.tile_gauss = w.bins.tile_gauss.data();
+  ctx.tile_entry = w.bins.tile_entry.data();
 }
 
 }  // namespace
@@ -162,6 +191,7 @@ Rasterizer::Rasterizer(const RasterConfig& config)
     : config_(config), ws_(std::make_unique<Workspace>()) {
   SPLATMAP_CHECK(!config.validate().has_value(), "RasterConfig does not validate");
   ws_->scratch.resize(static_cast<size_t>(config.num_threads));
+  ws_->pool = std::make_unique<WorkerPool>(config.num_threads);
 }
 
 Rasterizer::~Rasterizer() = default;
@@ -206,22 +236,22 @@ const RenderOutput& Rasterizer::forward(const GaussianMap& map, const RenderView
     }
     ctx.pixel_selected = w.pixel_selected.data();
   }
-  const int threads = config_.num_threads;
   w.contribution_slots.resize(w.bins.entry_tile.size());
-  for_each_tile_dynamic(w.num_tiles, threads, [&](int tile, int worker) {
-    rasterize_tile_forward(ctx, tile, w.scratch[static_cast<size_t>(worker)], w.out,
-                           w.contribution_slots.data());
+  w.pool->for_each_dynamic(w.num_tiles, [&](int64_t tile, int worker) {
+    rasterize_tile_forward(ctx, static_cast<int>(tile), w.scratch[static_cast<size_t>(worker)],
+                           w.out, w.contribution_slots.data());
   });
   // Per-Gaussian statistics, summed over the Gaussian's entries in tile order.
-  parallel_for(static_cast<int64_t>(w.listed_ids.size()), threads, [&](int64_t i) {
-    const auto g = static_cast<size_t>(w.listed_ids[static_cast<size_t>(i)]);
-    float sum = 0.0f;
-    for (int32_t e = w.bins.entry_offset[g]; e < w.bins.entry_offset[g + 1]; ++e) {
-      sum += w.contribution_slots[static_cast<size_t>(w.bins.entry_pos[static_cast<size_t>(e)])];
-    }
-    w.out.contribution[g] = sum;
-    w.out.visible[g] = sum > 0.0f ? 1 : 0;
-  });
+  w.pool->for_each_blocked(
+      static_cast<int64_t>(w.listed_ids.size()), kGaussianBlock, [&](int64_t i) {
+        const auto g = static_cast<size_t>(w.listed_ids[static_cast<size_t>(i)]);
+        float sum = 0.0f;
+        for (int32_t e = w.bins.entry_offset[g]; e < w.bins.entry_offset[g + 1]; ++e) {
+          sum += w.contribution_slots[static_cast<size_t>(e)];
+        }
+        w.out.contribution[g] = sum;
+        w.out.visible[g] = sum > 0.0f ? 1 : 0;
+      });
   return w.out;
 }
 

@@ -17,9 +17,7 @@ constexpr int64_t kPoseBlock = 512;
 void sum_slots(const RasterWorkspace& w, size_t g, double* v) {  // v: [kGradSlotSize]
   std::fill(v, v + kGradSlotSize, 0.0);
   for (int32_t e = w.bins.entry_offset[g]; e < w.bins.entry_offset[g + 1]; ++e) {
-    const float* slot =
-        &w.grad_slots[static_cast<size_t>(w.bins.entry_pos[static_cast<size_t>(e)]) *
-                      kGradSlotSize];
+    const float* slot = &w.grad_slots[static_cast<size_t>(e) * kGradSlotSize];
     for (int k = 0; k < kGradSlotSize; ++k) v[k] += slot[k];
   }
 }
@@ -42,17 +40,16 @@ Vector6d gaussian_vjp(const RasterWorkspace& w, size_t g, bool want_gaussians,
   const float* m = &map.means()[3 * g];
   const Eigen::Vector3d p_c = view.R_c_w * Eigen::Vector3d(m[0], m[1], m[2]) + view.t_c_w;
   const Covariance cov = covariance(&map.quats()[4 * g], &map.log_scales()[3 * g]);
-  const Projection pr = project(view, p_c, cov.Sigma);
+  const Projection pr = project(view, p_c, cov.M);
   // Slot b is dL/db with b used twice in q: the symmetric matrix gradient has b / 2 off-diagonal.
   Eigen::Matrix2d v_conic;
   v_conic << v[kSlotConicA], 0.5 * v[kSlotConicB], 0.5 * v[kSlotConicB], v[kSlotConicC];
-  const ProjectionGrad pg =
-      project_vjp(view, p_c, cov.Sigma, pr, Eigen::Vector2d(v[kSlotMeanX], v[kSlotMeanY]), v_conic,
-                  v[kSlotDepth]);
+  const ProjectionGrad pg = project_vjp(
+      view, p_c, cov.M, pr, Eigen::Vector2d(v[kSlotMeanX], v[kSlotMeanY]), v_conic, v[kSlotDepth]);
   if (want_gaussians) {
     const Eigen::Vector3d v_mean = view.R_c_w.transpose() * pg.v_p_c;
     for (int k = 0; k < 3; ++k) grads.v_means[3 * g + k] = static_cast<float>(v_mean[k]);
-    covariance_vjp(cov, pg.v_Sigma, &grads.v_quats[4 * g], &grads.v_log_scales[3 * g]);
+    covariance_vjp(cov, pg.v_M, &grads.v_quats[4 * g], &grads.v_log_scales[3 * g]);
     const double o = w.proj[g].opacity;
     grads.v_opacity_logits[g] = static_cast<float>(v[kSlotOpacity] * o * (1.0 - o));
     for (int k = 0; k < 3; ++k) {
@@ -61,7 +58,7 @@ Vector6d gaussian_vjp(const RasterWorkspace& w, size_t g, bool want_gaussians,
       grads.v_sh_dc[3 * g + k] = clamped ? 0.0f : static_cast<float>(kShC0 * v[kSlotColorR + k]);
     }
   }
-  return pose_vjp(view.R_c_w, p_c, pg.v_p_c, pg.v_W);
+  return pose_vjp(pr.ewa.J, p_c, pg.v_p_c, pg.v_J);
 }
 
 void resize_gradients(size_t n, RenderGradients& grads) {
@@ -79,33 +76,35 @@ void Rasterizer::backward(const RenderGradInput& grad_in, RenderGradients& grads
   Workspace& w = *ws_;
   SPLATMAP_CHECK(w.map != nullptr, "Rasterizer::backward before forward");
   const size_t n = w.map->size();
-  const int threads = config_.num_threads;
+  WorkerPool& pool = *w.pool;
   resize_gradients(n, grads);
   grads.v_pose.setZero();
-  // Unlisted Gaussians (culled or outside the subset) get zero; the rest is written below.
-  parallel_for(static_cast<int64_t>(n), threads, [&](int64_t g) {
-    const auto gi = static_cast<size_t>(g);
-    if (!want_gaussians || w.bins.entry_offset[gi] == w.bins.entry_offset[gi + 1]) {
-      zero_gaussian(gi, grads);
-    }
-  });
-  if (!want_gaussians && !want_pose) return;
+  if (!want_gaussians) {
+    pool.for_each_blocked(static_cast<int64_t>(n), kGaussianBlock,
+                          [&](int64_t g) { zero_gaussian(static_cast<size_t>(g), grads); });
+    if (!want_pose) return;
+  }
 
   w.grad_slots.resize(w.bins.entry_tile.size() * kGradSlotSize);
-  for_each_tile_dynamic(w.num_tiles, threads, [&](int tile, int worker) {
-    rasterize_tile_backward(w.ctx, tile, grad_in, w.out, w.scratch[static_cast<size_t>(worker)],
-                            w.grad_slots.data());
+  pool.for_each_dynamic(w.num_tiles, [&](int64_t tile, int worker) {
+    rasterize_tile_backward(w.ctx, static_cast<int>(tile), grad_in, w.out,
+                            w.scratch[static_cast<size_t>(worker)], w.grad_slots.data());
   });
 
-  // Blocks of listed Gaussians in index order (memory order; fixed, so the sum order is too).
-  const int64_t visible = static_cast<int64_t>(w.listed_ids.size());
-  const int64_t blocks = (visible + kPoseBlock - 1) / kPoseBlock;
+  // Blocks of Gaussians in index order (fixed, so the pose sum order is too). Unlisted ones
+  // (culled or outside the subset) get zero gradients.
+  const auto total = static_cast<int64_t>(n);
+  const int64_t blocks = (total + kPoseBlock - 1) / kPoseBlock;
   w.pose_blocks.assign(static_cast<size_t>(blocks) * 6, 0.0);
-  parallel_for(blocks, threads, [&](int64_t b) {
+  pool.for_each_dynamic(blocks, [&](int64_t b, int) {
     Vector6d sum = Vector6d::Zero();
-    for (int64_t i = b * kPoseBlock; i < std::min(visible, (b + 1) * kPoseBlock); ++i) {
-      const auto g = static_cast<size_t>(w.listed_ids[static_cast<size_t>(i)]);
-      sum += gaussian_vjp(w, g, want_gaussians, grads);
+    for (int64_t i = b * kPoseBlock; i < std::min(total, (b + 1) * kPoseBlock); ++i) {
+      const auto g = static_cast<size_t>(i);
+      if (w.bins.entry_offset[g] != w.bins.entry_offset[g + 1]) {
+        sum += gaussian_vjp(w, g, want_gaussians, grads);
+      } else if (want_gaussians) {
+        zero_gaussian(g, grads);
+      }
     }
     std::copy(sum.data(), sum.data() + 6, &w.pose_blocks[static_cast<size_t>(b) * 6]);
   });

@@ -2,16 +2,23 @@
 // Buffers of one Rasterizer, kept between calls so steady-state renders do not allocate.
 // Internal to core/raster.
 
-#include <atomic>
+#include <memory>
 #include <vector>
 
-#include "core/common/parallel_for.hpp"
+#include "core/common/worker_pool.hpp"
 #include "core/raster/binning.hpp"
 #include "core/raster/projection.hpp"
 #include "core/raster/rasterize.hpp"
 #include "core/raster/rasterizer.hpp"
 
 namespace splatmap::raster {
+
+/// Hit tiles of one Gaussian remembered by the projection (when it has at most kCachedTiles),
+/// so filling the tile entries does not test the ellipse again.
+inline constexpr int kCachedTiles = 4;
+struct CachedTiles {
+  int32_t tile[kCachedTiles];
+};
 
 /// Everything one render keeps for its backward and for the next render.
 struct RasterWorkspace {
@@ -21,34 +28,26 @@ struct RasterWorkspace {
   TileContext ctx;
   int num_tiles = 0;
 
-  std::vector<int32_t> active;          // [M] Gaussians in use, increasing index
-  std::vector<ProjectedGaussian> proj;  // [N] data for the pixel loops (valid where listed)
-  std::vector<SupportEllipse> ellipse;  // [N] support ellipse (valid where listed)
-  TileBins bins;                        // tile entries and per-tile depth-ordered lists
-  std::vector<int32_t> visible_ids;     // [V] listed Gaussians, sorted by depth
-  std::vector<int32_t> listed_ids;      // [V] listed Gaussians, increasing index
+  std::vector<int32_t> active;            // [M] Gaussians in use, increasing index
+  std::vector<ProjectedGaussian> proj;    // [N] data for the pixel loops (valid where listed)
+  std::vector<SupportEllipse> ellipse;    // [N] support ellipse (valid where listed)
+  std::vector<CachedTiles> cached_tiles;  // [N] first hit tiles (valid where listed)
+  TileBins bins;                          // tile entries and per-tile depth-ordered lists
+  std::vector<int32_t> visible_ids;       // [V] listed Gaussians, sorted by depth
+  std::vector<int32_t> listed_ids;        // [V] listed Gaussians, increasing index
   DepthSortBuffers sort_buffers;
   std::vector<uint8_t> pixel_selected;    // [H, W] (pixel subset only)
-  std::vector<float> contribution_slots;  // [E] by tile-list position
-  std::vector<float> grad_slots;          // [E, kGradSlotSize] by tile-list position
+  std::vector<float> contribution_slots;  // [E] by entry (Gaussian-major)
+  std::vector<float> grad_slots;          // [E, kGradSlotSize] by entry (Gaussian-major)
   std::vector<TileScratch> scratch;       // [num_threads]
   std::vector<double> pose_blocks;        // [blocks, 6]
   RenderOutput out;
+  std::unique_ptr<WorkerPool> pool;  // config.num_threads threads, kept for the Rasterizer's life
 };
 
 struct Rasterizer::Workspace : RasterWorkspace {};
 
-/// Calls fn(tile, worker) for every tile, handing tiles to workers as they become free. The
-/// results of a tile do not depend on which worker ran it.
-template <class Fn>
-void for_each_tile_dynamic(int num_tiles, int num_threads, Fn&& fn) {
-  std::atomic<int> next{0};
-  parallel_for_chunks(num_threads, num_threads, [&](int64_t, int64_t, int worker) {
-    for (int t = next.fetch_add(1, std::memory_order_relaxed); t < num_tiles;
-         t = next.fetch_add(1, std::memory_order_relaxed)) {
-      fn(t, worker);
-    }
-  });
-}
+/// Gaussians per dynamically scheduled work item of the per-Gaussian loops.
+inline constexpr int64_t kGaussianBlock = 256;
 
 }  // namespace splatmap::raster
