@@ -11,6 +11,7 @@ namespace {
 constexpr int kRadixBits = 11;  // 3 passes over a 32-bit key; 8 KiB histogram stays in L1
 constexpr int kRadixBuckets = 1 << kRadixBits;
 constexpr int kKeyBits = 32;
+constexpr int kRadixPasses = (kKeyBits + kRadixBits - 1) / kRadixBits;
 
 /// Minimum of q on the segment x = const, y in [y0, y1] (dx fixed; convex in dy).
 double edge_min_x(const SupportEllipse& e, double x, double y0, double y1) {
@@ -51,21 +52,29 @@ bool ellipse_hits_rect(const SupportEllipse& e, double x0, double y0, double x1,
 void sort_by_depth(std::vector<int32_t>& ids, DepthSortBuffers& buf) {
   const size_t n = ids.size();
   SPLATMAP_CHECK(buf.keys.size() == n, "sort_by_depth: one key per id");
+  if (n == 0) return;
   buf.keys_tmp.resize(n);
   buf.ids_tmp.resize(n);
   const auto digit = [](uint32_t key, int shift) { return (key >> shift) & (kRadixBuckets - 1); };
-  for (int shift = 0; shift < kKeyBits; shift += kRadixBits) {
-    buf.hist.assign(kRadixBuckets, 0);
-    for (size_t i = 0; i < n; ++i) ++buf.hist[digit(buf.keys[i], shift)];
-    if (n == 0 || buf.hist[digit(buf.keys[0], shift)] == n) continue;  // one digit
+  // All digit histograms in one pass over the keys.
+  buf.hist.assign(static_cast<size_t>(kRadixPasses) * kRadixBuckets, 0);
+  for (size_t i = 0; i < n; ++i) {
+    for (int p = 0; p < kRadixPasses; ++p) {
+      ++buf.hist[static_cast<size_t>(p) * kRadixBuckets + digit(buf.keys[i], p * kRadixBits)];
+    }
+  }
+  for (int p = 0; p < kRadixPasses; ++p) {
+    const int shift = p * kRadixBits;
+    uint32_t* hist = &buf.hist[static_cast<size_t>(p) * kRadixBuckets];
+    if (hist[digit(buf.keys[0], shift)] == n) continue;  // one digit
     uint32_t sum = 0;
-    for (uint32_t& c : buf.hist) {
-      const uint32_t here = c;
-      c = sum;
+    for (int b = 0; b < kRadixBuckets; ++b) {
+      const uint32_t here = hist[b];
+      hist[b] = sum;
       sum += here;
     }
     for (size_t i = 0; i < n; ++i) {
-      const uint32_t pos = buf.hist[digit(buf.keys[i], shift)]++;
+      const uint32_t pos = hist[digit(buf.keys[i], shift)]++;
       buf.keys_tmp[pos] = buf.keys[i];
       buf.ids_tmp[pos] = ids[i];
     }

@@ -68,7 +68,7 @@ struct TileBins {
 struct DepthSortBuffers {
   std::vector<uint32_t> keys, keys_tmp;
   std::vector<int32_t> ids_tmp;
-  std::vector<uint32_t> hist;  // [buckets] digit counts
+  std::vector<uint32_t> hist;  // [passes, buckets] digit counts
 };
 
 /// Sort key of a positive depth: positive floats order like their bit patterns.

@@ -5,37 +5,46 @@
 namespace splatmap::raster {
 namespace {
 
-Eigen::Vector4d load_quat(const float* quat) {  // quat: [4]
-  return Eigen::Vector4d(quat[0], quat[1], quat[2], quat[3]);
+template <typename S>
+Eigen::Matrix<S, 4, 1> load_quat(const float* quat) {  // quat: [4]
+  return Eigen::Matrix<S, 4, 1>(quat[0], quat[1], quat[2], quat[3]);
 }
 
-Eigen::Vector3d load_scale(const float* log_scale) {  // log_scale: [3]
-  return Eigen::Vector3d(std::exp(static_cast<double>(log_scale[0])),
-                         std::exp(static_cast<double>(log_scale[1])),
-                         std::exp(static_cast<double>(log_scale[2])));
+template <typename S>
+Eigen::Matrix<S, 3, 1> load_scale(const float* log_scale) {  // log_scale: [3]
+  return Eigen::Matrix<S, 3, 1>(std::exp(static_cast<S>(log_scale[0])),
+                                std::exp(static_cast<S>(log_scale[1])),
+                                std::exp(static_cast<S>(log_scale[2])));
 }
 
 }  // namespace
 
-Eigen::Matrix3d quat_to_rotation(const Eigen::Vector4d& qn) {
-  const double w = qn[0], x = qn[1], y = qn[2], z = qn[3];
-  Eigen::Matrix3d R;
+template <typename S>
+Eigen::Matrix<S, 3, 3> quat_to_rotation(const Eigen::Matrix<S, 4, 1>& qn) {
+  const S w = qn[0], x = qn[1], y = qn[2], z = qn[3];
+  Eigen::Matrix<S, 3, 3> R;
   R << 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),  //
       2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),   //
       2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y);
   return R;
 }
 
-Covariance covariance(const float* quat, const float* log_scale) {
-  Covariance c;
-  const Eigen::Vector4d q = load_quat(quat);
+template <typename S>
+CovarianceT<S> covariance(const float* quat, const float* log_scale) {
+  CovarianceT<S> c;
+  const Eigen::Matrix<S, 4, 1> q = load_quat<S>(quat);
   c.q_norm = q.norm();
   c.qn = q / c.q_norm;
-  c.R = quat_to_rotation(c.qn);
-  c.scale = load_scale(log_scale);
+  c.R = quat_to_rotation<S>(c.qn);
+  c.scale = load_scale<S>(log_scale);
   c.M = c.R * c.scale.asDiagonal();
   return c;
 }
+
+template Eigen::Matrix3f quat_to_rotation<float>(const Eigen::Vector4f& qn);
+template Eigen::Matrix3d quat_to_rotation<double>(const Eigen::Vector4d& qn);
+template CovarianceT<float> covariance<float>(const float* quat, const float* log_scale);
+template CovarianceT<double> covariance<double>(const float* quat, const float* log_scale);
 
 void covariance_vjp(const Covariance& cov, const Eigen::Matrix3d& v_M, float* v_quat,
                     float* v_log_scale) {

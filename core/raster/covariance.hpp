@@ -7,20 +7,25 @@
 
 namespace splatmap::raster {
 
-/// Rotation matrix of the unit quaternion qn = (w, x, y, z).
-Eigen::Matrix3d quat_to_rotation(const Eigen::Vector4d& qn);
+/// Rotation matrix of the unit quaternion qn = (w, x, y, z). S: float or double.
+template <typename S>
+Eigen::Matrix<S, 3, 3> quat_to_rotation(const Eigen::Matrix<S, 4, 1>& qn);
 
-/// Covariance factor of one Gaussian with the intermediates its VJP reuses.
-struct Covariance {
-  Eigen::Vector4d qn;     ///< normalised quaternion
-  double q_norm = 1.0;    ///< norm of the stored quaternion
-  Eigen::Matrix3d R;      ///< rotation of qn
-  Eigen::Vector3d scale;  ///< exp(log_scale)
-  Eigen::Matrix3d M;      ///< R S, Sigma = M M^T
+/// Covariance factor of one Gaussian with the intermediates its VJP reuses. The forward pass
+/// uses float; the backward uses double (the VJP is double only).
+template <typename S>
+struct CovarianceT {
+  Eigen::Matrix<S, 4, 1> qn;     ///< normalised quaternion
+  S q_norm = 1;                  ///< norm of the stored quaternion
+  Eigen::Matrix<S, 3, 3> R;      ///< rotation of qn
+  Eigen::Matrix<S, 3, 1> scale;  ///< exp(log_scale)
+  Eigen::Matrix<S, 3, 3> M;      ///< R S, Sigma = M M^T
 };
+using Covariance = CovarianceT<double>;
 
-Covariance covariance(const float* quat,        // [4] (w, x, y, z), any non-zero norm
-                      const float* log_scale);  // [3]
+template <typename S>
+CovarianceT<S> covariance(const float* quat,        // [4] (w, x, y, z), any non-zero norm
+                          const float* log_scale);  // [3]
 
 /// VJP of covariance(): v_M is the matrix gradient dL/dM_ij. Writes dL/dquat (w.r.t. the
 /// unnormalised quaternion) and dL/dlog_scale.

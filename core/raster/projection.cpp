@@ -13,46 +13,54 @@
 namespace splatmap::raster {
 namespace {
 
-EwaJacobian ewa_jacobian(const ViewParams& view, const Eigen::Vector3d& p_c) {
-  EwaJacobian e;
-  const double inv_z = 1.0 / p_c.z();
-  const double rx = p_c.x() * inv_z, ry = p_c.y() * inv_z;
+template <typename S>
+EwaJacobianT<S> ewa_jacobian(const ViewParamsT<S>& view, const Eigen::Matrix<S, 3, 1>& p_c) {
+  EwaJacobianT<S> e;
+  const S inv_z = S(1) / p_c.z();
+  const S rx = p_c.x() * inv_z, ry = p_c.y() * inv_z;
   e.ux = std::clamp(rx, -view.lim_x, view.lim_x);
   e.uy = std::clamp(ry, -view.lim_y, view.lim_y);
   e.free_x = e.ux == rx;
   e.free_y = e.uy == ry;
-  e.J << view.fx * inv_z, 0.0, -view.fx * e.ux * inv_z,  //
-      0.0, view.fy * inv_z, -view.fy * e.uy * inv_z;
+  e.J << view.fx * inv_z, S(0), -view.fx * e.ux * inv_z,  //
+      S(0), view.fy * inv_z, -view.fy * e.uy * inv_z;
   return e;
 }
 
 }  // namespace
 
-Projection project(const ViewParams& view, const Eigen::Vector3d& p_c, const Eigen::Matrix3d& M) {
-  Projection out;
-  const double inv_z = 1.0 / p_c.z();
+template <typename S>
+ProjectionT<S> project(const ViewParamsT<S>& view, const Eigen::Matrix<S, 3, 1>& p_c,
+                       const Eigen::Matrix<S, 3, 3>& M) {
+  ProjectionT<S> out;
+  const S inv_z = S(1) / p_c.z();
   out.mean2d = {view.fx * p_c.x() * inv_z + view.cx, view.fy * p_c.y() * inv_z + view.cy};
   out.ewa = ewa_jacobian(view, p_c);
   // T = J W with J's zeros skipped; Sigma2d = K K^T (symmetric by construction).
-  const Eigen::Matrix3d& W = view.R_c_w;
+  const Eigen::Matrix<S, 3, 3>& W = view.R_c_w;
   out.T.row(0) = out.ewa.J(0, 0) * W.row(0) + out.ewa.J(0, 2) * W.row(2);
   out.T.row(1) = out.ewa.J(1, 1) * W.row(1) + out.ewa.J(1, 2) * W.row(2);
   out.K.noalias() = out.T * M;
-  const double xx = out.K.row(0).squaredNorm() + view.low_pass_px2;
-  const double yy = out.K.row(1).squaredNorm() + view.low_pass_px2;
-  const double xy = out.K.row(0).dot(out.K.row(1));
+  const S xx = out.K.row(0).squaredNorm() + view.low_pass_px2;
+  const S yy = out.K.row(1).squaredNorm() + view.low_pass_px2;
+  const S xy = out.K.row(0).dot(out.K.row(1));
   out.cov2d << xx, xy, xy, yy;
-  const double inv_det = 1.0 / (xx * yy - xy * xy);
+  const S inv_det = S(1) / (xx * yy - xy * xy);
   out.conic << yy * inv_det, -xy * inv_det, -xy * inv_det, xx * inv_det;
   return out;
 }
+
+template ProjectionT<float> project<float>(const ViewParamsT<float>& view,
+                                           const Eigen::Vector3f& p_c, const Eigen::Matrix3f& M);
+template ProjectionT<double> project<double>(const ViewParamsT<double>& view,
+                                             const Eigen::Vector3d& p_c, const Eigen::Matrix3d& M);
 
 ProjectionGrad project_vjp(const ViewParams& view, const Eigen::Vector3d& p_c,
                            const Eigen::Matrix3d& M, const Projection& proj,
                            const Eigen::Vector2d& v_mean2d, const Eigen::Matrix2d& v_conic,
                            double v_depth) {
   ProjectionGrad g;
-  const EwaJacobian& e = proj.ewa;
+  const EwaJacobianT<double>& e = proj.ewa;
   const Eigen::Matrix<double, 2, 3>& T = proj.T;
   const Eigen::Matrix2d& conic = proj.conic;
   // conic = Sigma2d^-1: dL/dSigma2d = -conic v_conic conic.

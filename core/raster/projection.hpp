@@ -12,33 +12,40 @@
 
 namespace splatmap::raster {
 
-/// Camera and pose of one render, in double.
-struct ViewParams {
-  double fx = 0, fy = 0, cx = 0, cy = 0;  ///< intrinsics, pixels
-  double lim_x = 0, lim_y = 0;            ///< clamp of x/z and y/z in J (kFrustumClamp * half fov)
-  double low_pass_px2 = 0;                ///< added to the Sigma2d diagonal, px^2
-  Eigen::Matrix3d R_c_w = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d t_c_w = Eigen::Vector3d::Zero();
+/// Camera and pose of one render. S: float (forward pass) or double (backward pass).
+template <typename S>
+struct ViewParamsT {
+  S fx = 0, fy = 0, cx = 0, cy = 0;  ///< intrinsics, pixels
+  S lim_x = 0, lim_y = 0;            ///< clamp of x/z and y/z in J (kFrustumClamp * half fov)
+  S low_pass_px2 = 0;                ///< added to the Sigma2d diagonal, px^2
+  Eigen::Matrix<S, 3, 3> R_c_w = Eigen::Matrix<S, 3, 3>::Identity();
+  Eigen::Matrix<S, 3, 1> t_c_w = Eigen::Matrix<S, 3, 1>::Zero();
 };
+using ViewParams = ViewParamsT<double>;
 
 /// EWA Jacobian d(mean2d)/d(p_c) with x/z and y/z clamped.
-struct EwaJacobian {
-  Eigen::Matrix<double, 2, 3> J;
-  double ux = 0, uy = 0;              ///< clamped x/z, y/z
+template <typename S>
+struct EwaJacobianT {
+  Eigen::Matrix<S, 2, 3> J;
+  S ux = 0, uy = 0;                   ///< clamped x/z, y/z
   bool free_x = true, free_y = true;  ///< false where the ratio was clamped (no gradient)
 };
 
-struct Projection {
-  EwaJacobian ewa;
-  Eigen::Matrix<double, 2, 3> T;  ///< J W
-  Eigen::Matrix<double, 2, 3> K;  ///< T M, Sigma2d = K K^T + low-pass
-  Eigen::Vector2d mean2d;         ///< pixels
-  Eigen::Matrix2d cov2d;          ///< Sigma2d including the low-pass term, px^2
-  Eigen::Matrix2d conic;          ///< Sigma2d^-1
+template <typename S>
+struct ProjectionT {
+  EwaJacobianT<S> ewa;
+  Eigen::Matrix<S, 2, 3> T;       ///< J W
+  Eigen::Matrix<S, 2, 3> K;       ///< T M, Sigma2d = K K^T + low-pass
+  Eigen::Matrix<S, 2, 1> mean2d;  ///< pixels
+  Eigen::Matrix<S, 2, 2> cov2d;   ///< Sigma2d including the low-pass term, px^2
+  Eigen::Matrix<S, 2, 2> conic;   ///< Sigma2d^-1
 };
+using Projection = ProjectionT<double>;
 
 /// Projects a Gaussian with camera point p_c (z > 0) and world covariance M M^T.
-Projection project(const ViewParams& view, const Eigen::Vector3d& p_c, const Eigen::Matrix3d& M);
+template <typename S>
+ProjectionT<S> project(const ViewParamsT<S>& view, const Eigen::Matrix<S, 3, 1>& p_c,
+                       const Eigen::Matrix<S, 3, 3>& M);
 
 /// Gradients of project() plus the depth z = p_c.z. Matrix gradients are dL/dX_ij.
 struct ProjectionGrad {

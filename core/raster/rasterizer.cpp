@@ -23,62 +23,64 @@ Error bad(const std::string& field, const std::string& bound, double value) {
 
 /// Projects Gaussian g; returns its number of listed tiles (0 = culled). Writes proj, ellipse
 /// and the first kCachedTiles hit tiles.
-int project_one(const GaussianMap& map, const RasterConfig& cfg, const ViewParams& view,
+int project_one(const GaussianMap& map, const RasterConfig& cfg, const ViewParamsT<float>& view,
                 const TileContext& ctx, size_t g, ProjectedGaussian& proj, SupportEllipse& ellipse,
                 CachedTiles& cached, float& radius_px) {
   const float* m = &map.means()[3 * g];
-  const Eigen::Vector3d p_c = view.R_c_w * Eigen::Vector3d(m[0], m[1], m[2]) + view.t_c_w;
+  const Eigen::Vector3f p_c = view.R_c_w * Eigen::Vector3f(m[0], m[1], m[2]) + view.t_c_w;
   if (!(p_c.z() >= cfg.near_m)) return 0;
   const double o = 1.0 / (1.0 + std::exp(-static_cast<double>(map.opacity_logits()[g])));
   if (o < cfg.alpha_min) return 0;
-  const Projection pr =
-      project(view, p_c, covariance(&map.quats()[4 * g], &map.log_scales()[3 * g]).M);
-  if (!(pr.cov2d.determinant() > 0.0)) return 0;
+  const ProjectionT<float> pr =
+      project(view, p_c, covariance<float>(&map.quats()[4 * g], &map.log_scales()[3 * g]).M);
+  const Eigen::Matrix2d cov2d = pr.cov2d.cast<double>();
+  if (!(cov2d.determinant() > 0.0)) return 0;
   const double q_max = 2.0 * std::log(o / cfg.alpha_min);
   ellipse = {pr.mean2d.x(),  pr.mean2d.y(),  pr.conic(0, 0),
              pr.conic(0, 1), pr.conic(1, 1), q_max * (1.0 + kBinningSlack)};
   const PixelRect rect =
-      support_pixel_rect(ellipse, pr.cov2d(0, 0), pr.cov2d(1, 1), ctx.width, ctx.height);
+      support_pixel_rect(ellipse, cov2d(0, 0), cov2d(1, 1), ctx.width, ctx.height);
   if (rect.empty()) return 0;
   int k = 0;
   const int count = for_each_hit_tile(ellipse, rect, kTileSize, ctx.tiles_x, [&](int tile) {
     if (k < kCachedTiles) cached.tile[k++] = tile;
   });
   if (count == 0) return 0;
-  proj.mx = static_cast<float>(pr.mean2d.x());
-  proj.my = static_cast<float>(pr.mean2d.y());
-  proj.a = static_cast<float>(pr.conic(0, 0));
-  proj.b = static_cast<float>(pr.conic(0, 1));
-  proj.c = static_cast<float>(pr.conic(1, 1));
+  proj.mx = pr.mean2d.x();
+  proj.my = pr.mean2d.y();
+  proj.a = pr.conic(0, 0);
+  proj.b = pr.conic(0, 1);
+  proj.c = pr.conic(1, 1);
   proj.opacity = static_cast<float>(o);
   proj.q_max = static_cast<float>(q_max);
   const float* sh = &map.sh_dc()[3 * g];
   proj.r = std::max(0.0f, sh_dc_to_rgb(sh[0]));
   proj.g = std::max(0.0f, sh_dc_to_rgb(sh[1]));
   proj.bl = std::max(0.0f, sh_dc_to_rgb(sh[2]));
-  proj.depth = static_cast<float>(p_c.z());
+  proj.depth = p_c.z();
   proj.x0 = rect.x0;
   proj.y0 = rect.y0;
   proj.x1 = rect.x1;
   proj.y1 = rect.y1;
-  const double half_trace = 0.5 * pr.cov2d.trace();
+  const double half_trace = 0.5 * cov2d.trace();
   const double lambda_max =
-      half_trace + std::sqrt(std::max(0.0, half_trace * half_trace - pr.cov2d.determinant()));
+      half_trace + std::sqrt(std::max(0.0, half_trace * half_trace - cov2d.determinant()));
   radius_px = static_cast<float>(std::sqrt(q_max * lambda_max));
   return count;
 }
 
-ViewParams make_view(const RenderView& v, const RasterConfig& cfg) {
-  ViewParams p;
-  p.fx = v.camera.fx;
-  p.fy = v.camera.fy;
-  p.cx = v.camera.cx;
-  p.cy = v.camera.cy;
-  p.lim_x = kFrustumClamp * 0.5 * v.camera.width / v.camera.fx;
-  p.lim_y = kFrustumClamp * 0.5 * v.camera.height / v.camera.fy;
+template <typename S>
+ViewParamsT<S> make_view(const RenderView& v, const RasterConfig& cfg) {
+  ViewParamsT<S> p;
+  p.fx = static_cast<S>(v.camera.fx);
+  p.fy = static_cast<S>(v.camera.fy);
+  p.cx = static_cast<S>(v.camera.cx);
+  p.cy = static_cast<S>(v.camera.cy);
+  p.lim_x = static_cast<S>(kFrustumClamp * 0.5 * v.camera.width / v.camera.fx);
+  p.lim_y = static_cast<S>(kFrustumClamp * 0.5 * v.camera.height / v.camera.fy);
   p.low_pass_px2 = cfg.low_pass_px2;
-  p.R_c_w = v.T_c_w.rotation_matrix();
-  p.t_c_w = v.T_c_w.translation();
+  p.R_c_w = v.T_c_w.rotation_matrix().cast<S>();
+  p.t_c_w = v.T_c_w.translation().cast<S>();
   return p;
 }
 
@@ -131,7 +133,7 @@ void project_and_bin(const GaussianMap& map, const RasterConfig& cfg, RasterWork
   w.bins.entry_offset.assign(n + 1, 0);
   pool.for_each_blocked(static_cast<int64_t>(w.active.size()), kGaussianBlock, [&](int64_t i) {
     const auto g = static_cast<size_t>(w.active[static_cast<size_t>(i)]);
-    w.bins.entry_offset[g + 1] = project_one(map, cfg, w.view, ctx, g, w.proj[g], w.ellipse[g],
+    w.bins.entry_offset[g + 1] = project_one(map, cfg, w.view_f, ctx, g, w.proj[g], w.ellipse[g],
                                              w.cached_tiles[g], w.out.radius_px[g]);
   });
   w.listed_ids.resize(w.active.size());
@@ -203,7 +205,8 @@ const RenderOutput& Rasterizer::forward(const GaussianMap& map, const RenderView
   const int width = view.camera.width, height = view.camera.height;
   SPLATMAP_CHECK(width > 0 && height > 0, "Rasterizer::forward: empty image");
   w.map = &map;
-  w.view = make_view(view, config_);
+  w.view = make_view<double>(view, config_);
+  w.view_f = make_view<float>(view, config_);
   TileContext& ctx = w.ctx;
   ctx = TileContext{};
   ctx.width = width;

@@ -39,7 +39,7 @@ Vector6d gaussian_vjp(const RasterWorkspace& w, size_t g, bool want_gaussians,
   sum_slots(w, g, v);
   const float* m = &map.means()[3 * g];
   const Eigen::Vector3d p_c = view.R_c_w * Eigen::Vector3d(m[0], m[1], m[2]) + view.t_c_w;
-  const Covariance cov = covariance(&map.quats()[4 * g], &map.log_scales()[3 * g]);
+  const Covariance cov = covariance<double>(&map.quats()[4 * g], &map.log_scales()[3 * g]);
   const Projection pr = project(view, p_c, cov.M);
   // Slot b is dL/db with b used twice in q: the symmetric matrix gradient has b / 2 off-diagonal.
   Eigen::Matrix2d v_conic;

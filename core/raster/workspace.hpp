@@ -24,7 +24,8 @@ struct CachedTiles {
 struct RasterWorkspace {
   // Set by forward() for backward().
   const GaussianMap* map = nullptr;
-  ViewParams view;
+  ViewParams view;            // double, for the backward VJPs
+  ViewParamsT<float> view_f;  // float, for the forward projection
   TileContext ctx;
   int num_tiles = 0;
 
