@@ -8,10 +8,13 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <string>
 #include <vector>
+
+#include "drivers/dataset/tum_source.hpp"
 
 namespace splatmap::test {
 
@@ -108,6 +111,15 @@ inline void make_tum_folder(const std::filesystem::path& root, int n,
     assoc += line;
   }
   write_text(root / "associations.txt", assoc);
+}
+
+/// Opens a TUM folder; a failure to open is a test failure (returns null).
+inline std::unique_ptr<TumSource> open_tum(const std::filesystem::path& root,
+                                           TumConfig config = {}) {
+  config.path = root;
+  auto src = TumSource::open(config);
+  if (!src) ADD_FAILURE() << src.error().to_string();
+  return src ? std::move(*src) : nullptr;
 }
 
 }  // namespace splatmap::test

@@ -11,14 +11,8 @@ namespace splatmap {
 namespace {
 
 namespace fs = std::filesystem;
+using test::open_tum;
 using test::TempDir;
-
-std::unique_ptr<TumSource> open_tum(const fs::path& root, TumConfig config = {}) {
-  config.path = root;
-  auto src = TumSource::open(config);
-  if (!src) ADD_FAILURE() << src.error().to_string();
-  return src ? std::move(*src) : nullptr;
-}
 
 TEST(TumAssociate, TakesNearestDepthWithinTolerance) {
   const std::vector<StampedPath> rgb = {{1.0, "a"}, {2.0, "b"}, {3.0, "c"}, {4.0, "d"}};

@@ -11,14 +11,8 @@ namespace splatmap {
 namespace {
 
 namespace fs = std::filesystem;
+using test::open_tum;
 using test::TempDir;
-
-std::unique_ptr<TumSource> open_tum(const fs::path& root, TumConfig config = {}) {
-  config.path = root;
-  auto src = TumSource::open(config);
-  if (!src) ADD_FAILURE() << src.error().to_string();
-  return src ? std::move(*src) : nullptr;
-}
 
 struct Delivery {
   std::vector<int64_t> indices;       // of delivered frames

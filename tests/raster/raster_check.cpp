@@ -238,4 +238,13 @@ GradCheckReport check_gradients(const GaussianMap& map, const raster::RenderView
   return report;
 }
 
+std::vector<int32_t> random_ids(int count, int n, uint32_t seed) {
+  std::vector<int32_t> ids(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) ids[i] = i;
+  std::mt19937 rng(seed);
+  std::shuffle(ids.begin(), ids.end(), rng);
+  ids.resize(static_cast<size_t>(count));
+  return ids;
+}
+
 }  // namespace splatmap::test

@@ -69,4 +69,7 @@ GradCheckReport check_gradients(const GaussianMap& map, const raster::RenderView
 /// A config for finite differences: tiny alpha_min (negligible cutoff jump), one thread.
 raster::RasterConfig fd_config();
 
+/// `count` distinct indices of [0, n) in a random order (Gaussian or pixel subsets).
+std::vector<int32_t> random_ids(int count, int n, uint32_t seed);
+
 }  // namespace splatmap::test

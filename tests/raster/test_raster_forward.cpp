@@ -24,15 +24,6 @@ void expect_matches_reference(const RasterScene& scene, const raster::RasterConf
   expect_forward_matches(out, ref, kForwardTol, what);
 }
 
-std::vector<int32_t> random_ids(int count, int n, uint32_t seed) {
-  std::vector<int32_t> ids(static_cast<size_t>(n));
-  for (int i = 0; i < n; ++i) ids[i] = i;
-  std::mt19937 rng(seed);
-  std::shuffle(ids.begin(), ids.end(), rng);
-  ids.resize(static_cast<size_t>(count));
-  return ids;
-}
-
 TEST(RasterForward, MatchesReferenceOnRandomScenes) {
   raster::RasterConfig early_stop;
   early_stop.transmittance_min = 0.2f;  // early termination on most covered pixels

@@ -42,20 +42,11 @@ void expect_grads_close(const raster::RenderGradients& a, const raster::RenderGr
   }
 }
 
-std::vector<int32_t> shuffled_prefix(int count, int n, uint32_t seed) {
-  std::vector<int32_t> ids(static_cast<size_t>(n));
-  for (int i = 0; i < n; ++i) ids[i] = i;
-  std::mt19937 rng(seed);
-  std::shuffle(ids.begin(), ids.end(), rng);
-  ids.resize(static_cast<size_t>(count));
-  return ids;
-}
-
 TEST(RasterSubsets, FiniteDifferencesWithBothSubsets) {
   RandomSceneOptions opt;
   opt.num_gaussians = 24;
   const RasterScene scene = make_random_scene(opt, 31);
-  const std::vector<int32_t> ids = shuffled_prefix(12, 24, 1);
+  const std::vector<int32_t> ids = random_ids(12, 24, 1);
   const std::vector<int32_t> pixels = raster::strided_pixels(64, 48, 2, 1);
   raster::RenderGradients g;
   check_gradients(scene.map, make_view(scene, kBackground), fd_config(), {ids, pixels},
@@ -94,7 +85,7 @@ TEST(RasterSubsets, PixelSubsetGradientsEqualMaskedFullRender) {
 TEST(RasterSubsets, GaussianSubsetGradientsEqualSubMap) {
   const RasterScene scene = make_room_scene(3000, 160, 120, 33);
   const raster::RenderView view = make_view(scene, kBackground);
-  const std::vector<int32_t> ids = shuffled_prefix(1200, 3000, 2);
+  const std::vector<int32_t> ids = random_ids(1200, 3000, 2);
   std::vector<int32_t> sorted = ids;
   std::sort(sorted.begin(), sorted.end());
   GaussianMap sub_map(0);
@@ -177,7 +168,7 @@ bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
 TEST(RasterDeterminism, BitIdenticalForAnyThreadCount) {
   const RasterScene scene = make_room_scene(4000, 160, 120, 36);
   const std::vector<int32_t> pixels = raster::strided_pixels(160, 120, 2, 1);
-  const std::vector<int32_t> ids = shuffled_prefix(2500, 4000, 3);
+  const std::vector<int32_t> ids = random_ids(2500, 4000, 3);
   const raster::RenderSubset subsets[] = {{}, {ids, pixels}};
   for (const raster::RenderSubset& subset : subsets) {
     const Snapshot one = run(scene, subset, 1);
