@@ -4,6 +4,7 @@ add_library(splatmap_core STATIC
   geometry/se3.cpp
   geometry/camera.cpp
   frame/rgbd_frame.cpp
+  frame/processed_frame.cpp
   trajectory/trajectory.cpp
 )
 target_include_directories(splatmap_core PUBLIC ${PROJECT_SOURCE_DIR})
@@ -12,7 +13,7 @@ target_link_libraries(splatmap_core
   PRIVATE splatmap_build_flags)
 
 # Each area adds its sources with target_sources() in its own folder.
-foreach(area map eval mapping raster)
+foreach(area map eval mapping raster tracking pipeline)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   int exit_code = 0;
   splatmap::cli::register_eval_commands(app, exit_code);
   splatmap::cli::register_replay_command(app, exit_code);
+  splatmap::cli::register_run_command(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -4,3 +4,8 @@ splatmap_add_test(NAME test_service LABEL integration
   LIBS splatmap_drivers splatmap_io nlohmann_json::nlohmann_json opencv_imgcodecs)
 target_compile_definitions(test_service PRIVATE SPLATMAP_CLI="$<TARGET_FILE:splatmap>")
 add_dependencies(test_service splatmap)
+
+# The pipeline's YAML configuration file: parsing, printing, deploy/config/slam.yaml.
+splatmap_add_test(NAME splatmap_test_config LABEL unit
+  SOURCES test_pipeline_config.cpp
+  LIBS splatmap_io)

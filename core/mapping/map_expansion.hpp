@@ -1,0 +1,39 @@
+#pragma once
+// Adaptive 3D Gaussian expansion (GS-SLAM): new Gaussians are seeded from a keyframe's
+// back-projected depth only where the current map does not explain the keyframe. A pixel is
+// "fine" (skipped) unless it has valid observed depth and weight > 0 and
+//   - the render is a hole: accumulated opacity O < min_alpha, or
+//   - the observed surface is in front of the rendered one: D* < D / O - depth_error_m
+//     (D / O is the rendered expected depth), or
+//   - the depths agree (|D* - D / O| <= depth_error_m) but the colour does not:
+//     1/3 sum_c |C_c - C*_c| > color_error.
+
+#include <cstdint>
+#include <opencv2/core.hpp>
+
+#include "core/map/gaussian_map.hpp"
+#include "core/mapping/depth_seeding.hpp"
+#include "core/mapping/keyframe.hpp"
+#include "core/raster/rasterizer.hpp"
+
+namespace splatmap {
+
+struct ExpansionThresholds {
+  float min_alpha = 0.5f;       ///< rendered opacity below this is a hole
+  float depth_error_m = 0.05f;  ///< observed surface this far in front of the render is new, m
+  float color_error = 0.3f;     ///< mean |colour error| that seeds where depths agree
+};
+
+/// skip [H, W] CV_8UC1: 255 where the full-frame `render` of the map at the keyframe pose
+/// explains `frame` (see above), 0 where new Gaussians should be seeded. Returns the number of
+/// pixels left to seed (0-valued pixels with valid depth and weight > 0).
+int64_t expansion_skip_mask(const raster::RenderOutput& render, const ProcessedFrame& frame,
+                            const ExpansionThresholds& thresholds, cv::Mat& skip);
+
+/// Seeds Gaussians from the keyframe's depth at its pose where skip is 0 (empty skip = all
+/// pixels); masked pixels (weight < 0.5) never seed. Returns the number added; their
+/// created_frame is the keyframe id.
+int64_t seed_keyframe(const Keyframe& keyframe, const DepthSeedingConfig& seeding,
+                      const cv::Mat& skip, GaussianMap& map);
+
+}  // namespace splatmap

@@ -1,0 +1,212 @@
+// Mapper: window bookkeeping, the optimisation loop and its time budget. The operations live in
+// gaussian_adam (optimiser), mapping_loss (objective), map_expansion and map_pruning.
+#include "core/mapping/mapper.hpp"
+
+#include <algorithm>
+#include <chrono>
+
+#include "core/mapping/gaussian_adam.hpp"
+#include "core/mapping/map_expansion.hpp"
+#include "core/mapping/map_pruning.hpp"
+#include "core/mapping/mapping_loss.hpp"
+
+namespace splatmap {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Processed depth is already range-checked (0 = invalid), so seeding accepts any positive depth.
+constexpr double kSeedMinDepthM = 1e-3;
+constexpr double kSeedMaxDepthM = 1e3;
+
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+/// Pixel ids of the strided grid with phase k: offsets (k mod s, (k / s) mod s), so s^2
+/// consecutive phases cover every pixel once.
+void strided_grid(int width, int height, int stride, int phase, std::vector<int32_t>& ids) {
+  const int ox = phase % stride;
+  const int oy = (phase / stride) % stride;
+  ids.clear();
+  for (int y = oy; y < height; y += stride) {
+    for (int x = ox; x < width; x += stride) ids.push_back(y * width + x);
+  }
+}
+
+}  // namespace
+
+struct Mapper::Optimizer {
+  GaussianAdam adam;
+  raster::RenderGradients grads;
+  std::vector<float> v_color;      // [H, W, 3] dL/dC
+  std::vector<float> v_depth;      // [H, W] dL/dD
+  std::vector<int32_t> pixels;     // optimisation pixel subset (pixel_stride > 1)
+  std::vector<uint8_t> active;     // [N] Gaussians visible in the last optimisation render
+  std::vector<uint8_t> keep;       // [N] pruning scratch
+  std::vector<uint32_t> votes;     // [N] pruning scratch
+  cv::Mat skip;                    // [H, W] expansion skip mask
+  int pixel_phase = 0;             // phase of the next strided optimisation render
+  double mean_iteration_ms = 0.0;  // estimate from earlier calls, 0 = none yet
+  double forward_ms = 0.0;         // last full forward render time (expansion)
+};
+
+Mapper::Mapper(const MapperConfig& config, const raster::RasterConfig& raster)
+    : config_(config),
+      num_threads_(raster.num_threads),
+      raster_(std::make_unique<raster::Rasterizer>(raster)),
+      adam_(std::make_unique<Optimizer>()),
+      rng_(config.seed) {
+  SPLATMAP_CHECK(!config.validate().has_value(), "MapperConfig does not validate");
+}
+
+Mapper::~Mapper() = default;
+
+MappingResult Mapper::add_keyframe(Keyframe keyframe) {
+  const Clock::time_point t0 = Clock::now();
+  const ProcessedFrame& f = keyframe.frame;
+  SPLATMAP_CHECK(f.rgb.type() == CV_32FC3 && f.depth_m.type() == CV_32FC1 &&
+                     f.weight.type() == CV_32FC1 && f.depth_m.size() == f.rgb.size() &&
+                     f.weight.size() == f.rgb.size() && f.camera.width == f.width() &&
+                     f.camera.height == f.height(),
+                 "Mapper::add_keyframe: keyframe images or camera inconsistent");
+  window_.push_back(std::move(keyframe));
+  while (static_cast<int>(window_.size()) > config_.window_size) window_.pop_front();
+  const Keyframe& kf = window_.back();
+
+  MappingResult result;
+  result.added = expand(kf);
+  adam_->pixel_phase = 0;  // the first iteration and the final evaluation see the same pixels
+  result.iterations = iterate(config_.max_iterations, config_.budget_ms, ms_since(t0),
+                              adam_->forward_ms, true, &result.loss_first);
+  adam_->pixel_phase = 0;
+  result.loss_last = optimise_step(kf, false);
+  result.removed = prune();
+  result.map_size = static_cast<int64_t>(map_.size());
+  result.time_ms = ms_since(t0);
+  return result;
+}
+
+int Mapper::refine(int iterations, double budget_ms) {
+  if (window_.empty()) return 0;
+  return iterate(iterations, budget_ms, 0.0, 0.0, false, nullptr);
+}
+
+void Mapper::compact(const std::vector<uint8_t>& keep) {
+  SPLATMAP_CHECK(keep.size() == map_.size(), "Mapper::compact: keep mask size != map size");
+  SPLATMAP_CHECK(adam_->adam.size() <= map_.size(), "Mapper::compact: optimiser ahead of map");
+  adam_->adam.resize(map_.size());  // Gaussians not optimised yet get fresh state
+  const std::vector<int32_t> remap = map_.compact(keep);
+  adam_->adam.apply_remap(remap);
+}
+
+int Mapper::iterate(int iterations, double budget_ms, double elapsed_ms, double reserve_ms,
+                    bool newest_first, double* first_loss) {
+  const Clock::time_point t0 = Clock::now();
+  int done = 0;
+  double spent_ms = 0.0;  // time of the iterations of this call
+  for (; done < iterations; ++done) {
+    if (budget_ms > 0.0) {
+      const double now_ms = elapsed_ms + ms_since(t0);
+      const double estimate_ms = done > 0 ? spent_ms / done : adam_->mean_iteration_ms;
+      if (now_ms + estimate_ms + reserve_ms > budget_ms) break;
+    }
+    const Clock::time_point ti = Clock::now();
+    const double loss = optimise_step(pick_keyframe(done, newest_first), true);
+    spent_ms += ms_since(ti);
+    if (done == 0 && first_loss != nullptr) *first_loss = loss;
+  }
+  if (done > 0) adam_->mean_iteration_ms = spent_ms / done;
+  return done;
+}
+
+const Keyframe& Mapper::pick_keyframe(int iteration, bool newest_first) {
+  SPLATMAP_CHECK(!window_.empty(), "Mapper: empty window");
+  if (newest_first) {
+    if (iteration % 2 == 0 || window_.size() == 1) return window_.back();
+    std::uniform_int_distribution<size_t> earlier(0, window_.size() - 2);
+    return window_[earlier(rng_)];
+  }
+  std::uniform_int_distribution<size_t> any(0, window_.size() - 1);
+  return window_[any(rng_)];
+}
+
+double Mapper::optimise_step(const Keyframe& kf, bool apply) {
+  Optimizer& opt = *adam_;
+  const int w = kf.frame.width();
+  const int h = kf.frame.height();
+  raster::RenderSubset subset;
+  if (config_.pixel_stride > 1) {
+    strided_grid(w, h, config_.pixel_stride, opt.pixel_phase++, opt.pixels);
+    subset.pixel_ids = opt.pixels;
+  }
+  const raster::RenderView view{kf.frame.camera, kf.T_w_c.inverse(), Eigen::Vector3f::Zero()};
+  const raster::RenderOutput& render = raster_->forward(map_, view, subset);
+  const size_t num_pixels = static_cast<size_t>(w) * h;
+  opt.v_color.assign(3 * num_pixels, 0.0f);
+  opt.v_depth.assign(num_pixels, 0.0f);
+  const ImageLossWeights weights{static_cast<float>(config_.color_weight),
+                                 static_cast<float>(config_.depth_weight)};
+  const double image = image_loss(render, kf.frame, subset.pixel_ids, weights, opt.v_color.data(),
+                                  opt.v_depth.data());
+  if (!apply) {
+    update_stats(render);
+    return image + isotropy_loss(map_, render.visible, config_.isotropy_weight, nullptr);
+  }
+  opt.active.assign(render.visible.begin(), render.visible.end());
+  raster_->backward({opt.v_color.data(), opt.v_depth.data(), nullptr}, opt.grads, true, false);
+  const double iso =
+      isotropy_loss(map_, opt.active, config_.isotropy_weight, &opt.grads.v_log_scales);
+  const AdamRates rates{
+      static_cast<float>(config_.lr_means_m), static_cast<float>(config_.lr_log_scales),
+      static_cast<float>(config_.lr_quats), static_cast<float>(config_.lr_opacity_logits),
+      static_cast<float>(config_.lr_sh_dc)};
+  opt.adam.resize(map_.size());
+  opt.adam.step(opt.grads, opt.active, rates, num_threads_, map_);
+  return image + iso;
+}
+
+void Mapper::update_stats(const raster::RenderOutput& render) {
+  GaussianStats& stats = map_.stats();
+  SPLATMAP_CHECK(render.visible.size() == map_.size(), "Mapper: render stats not sized to map");
+  for (size_t i = 0; i < map_.size(); ++i) {
+    stats.times_seen[i] += render.visible[i];
+    stats.contribution_sum[i] += render.contribution[i];
+    stats.max_radius_px[i] = std::max(stats.max_radius_px[i], render.radius_px[i]);
+  }
+}
+
+int64_t Mapper::expand(const Keyframe& kf) {
+  DepthSeedingConfig seeding;
+  seeding.pixel_stride = config_.seed_pixel_stride;
+  seeding.scale_factor = config_.seed_scale_factor;
+  seeding.initial_opacity = config_.seed_opacity;
+  seeding.min_depth_m = kSeedMinDepthM;
+  seeding.max_depth_m = kSeedMaxDepthM;
+  if (map_.empty()) {
+    adam_->skip.release();  // first keyframe: seed every valid pixel
+  } else {
+    const Clock::time_point t0 = Clock::now();
+    const raster::RenderView view{kf.frame.camera, kf.T_w_c.inverse(), Eigen::Vector3f::Zero()};
+    const raster::RenderOutput& render = raster_->forward(map_, view);
+    adam_->forward_ms = ms_since(t0);
+    const ExpansionThresholds thresholds{static_cast<float>(config_.expand_min_alpha),
+                                         static_cast<float>(config_.expand_depth_error_m),
+                                         static_cast<float>(config_.expand_color_error)};
+    if (expansion_skip_mask(render, kf.frame, thresholds, adam_->skip) == 0) return 0;
+  }
+  return seed_keyframe(kf, seeding, adam_->skip, map_);
+}
+
+int64_t Mapper::prune() {
+  const PruneThresholds thresholds{
+      static_cast<float>(config_.prune_min_opacity), static_cast<float>(config_.prune_max_scale_m),
+      static_cast<float>(config_.prune_free_space_m), config_.prune_free_space_votes};
+  const PruneCounts counts =
+      mark_prunable(map_, window_, thresholds, num_threads_, adam_->keep, adam_->votes);
+  if (counts.total() == 0) return 0;
+  compact(adam_->keep);
+  return counts.total();
+}
+
+}  // namespace splatmap

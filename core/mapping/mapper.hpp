@@ -1,0 +1,125 @@
+#pragma once
+// Mapping stage (GS-SLAM style), run on keyframes:
+//   1. add the keyframe to a sliding window (oldest dropped beyond window_size);
+//   2. expand the map from the keyframe's back-projected depth where the current map renders a
+//      hole (opacity below expand_min_alpha) or disagrees with the observed depth or colour
+//      ("adaptive 3D Gaussian expansion"), scale from local depth and pixel spacing;
+//   3. jointly optimise the Gaussians with Adam (per-parameter learning rates) on
+//      color_weight * L1(colour) + depth_weight * L1(depth) + isotropy_weight * L_iso over the
+//      window's keyframes (even iterations the new keyframe, odd ones a random earlier one), for
+//      max_iterations or until budget_ms would be exceeded (stop when elapsed + mean iteration
+//      time + one forward render for the final loss would exceed it); loss terms in
+//      mapping_loss.hpp, optimiser in gaussian_adam.hpp (sparse, per-Gaussian bias correction);
+//   4. delete transparent, oversized and floating Gaussians (floaters: in front of the observed
+//      surface in a window keyframe, i.e. in observed free space).
+// The first keyframe initialises the map. Per-pixel weights of the keyframe (0 = masked)
+// multiply every loss term and masked pixels never seed Gaussians. Map statistics (times_seen,
+// contribution_sum, max_radius_px) are updated once per keyframe, from the render that measures
+// loss_last (the optimisation pixel subset when pixel_stride > 1).
+// Compaction hook: compact(keep) removes Gaussians and remaps the optimiser state with them;
+// later stages (MASC merging) call it with their own keep mask.
+
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <random>
+#include <vector>
+
+#include "core/common/status.hpp"
+#include "core/map/gaussian_map.hpp"
+#include "core/mapping/keyframe.hpp"
+#include "core/raster/rasterizer.hpp"
+
+namespace splatmap {
+
+struct MapperConfig {
+  int window_size = 8;           ///< keyframes in the sliding window (>= 1)
+  int max_iterations = 30;       ///< optimisation iterations per keyframe (>= 0)
+  double budget_ms = 400.0;      ///< time budget per keyframe, ms; <= 0 = no limit
+  int pixel_stride = 1;          ///< optimise on every n-th pixel in x and y (>= 1)
+  double color_weight = 0.8;     ///< L1 colour loss weight (GS-SLAM 0.8)
+  double depth_weight = 0.3;     ///< L1 depth loss weight (GS-SLAM 0.3), per metre
+  double isotropy_weight = 1.0;  ///< weight of L_iso (mapping_loss.hpp: mean over visible
+                                 ///< Gaussians of 1/3 sum_k |s_k - mean(s)|, s in metres)
+  // Adam learning rates, per parameter group (units of the stored parameter per iteration).
+  // Tuned for convergence in ~10-40 iterations per keyframe (GS-SLAM's rates are for 100+).
+  double lr_means_m = 5e-4;         ///< means, metres
+  double lr_log_scales = 3e-2;      ///< log-scales
+  double lr_quats = 1e-3;           ///< quaternion components
+  double lr_opacity_logits = 5e-2;  ///< opacity logits
+  double lr_sh_dc = 3e-2;           ///< SH DC coefficients
+  // Expansion.
+  int seed_pixel_stride = 2;           ///< expansion samples every n-th pixel (>= 1)
+  double seed_scale_factor = 0.5;      ///< new Gaussian std-dev as a fraction of the seeding
+                                       ///< grid spacing on the surface (seed_pixel_stride px)
+  double seed_opacity = 0.9;           ///< opacity of new Gaussians, (0, 1)
+  double expand_min_alpha = 0.5;       ///< render opacity below this = hole
+  double expand_depth_error_m = 0.05;  ///< observed surface in front of the render by more = new
+  double expand_color_error = 0.3;     ///< mean |colour error| above this (with depth agreeing
+                                       ///< within expand_depth_error_m) also seeds
+  // Deletion.
+  double prune_min_opacity = 0.05;   ///< Gaussians more transparent than this are removed
+  double prune_max_scale_m = 0.15;   ///< Gaussians with a std-dev larger than this are removed
+  double prune_free_space_m = 0.05;  ///< floater: centre this far in front of observed depth
+  int prune_free_space_votes = 2;    ///< ... in at least this many window keyframes (>= 1)
+  uint32_t seed = 7;                 ///< random keyframe choice (deterministic)
+
+  /// Checks the fields; the error names the field (prefix "mapping.") and its bound.
+  Status validate() const;
+};
+
+struct MappingResult {
+  int iterations = 0;
+  double loss_first = 0.0;  ///< loss of the first iteration (on the new keyframe)
+  double loss_last = 0.0;   ///< loss of the new keyframe after the last iteration
+  int64_t added = 0;        ///< Gaussians added by expansion
+  int64_t removed = 0;      ///< Gaussians deleted
+  int64_t map_size = 0;     ///< Gaussians after this keyframe
+  double time_ms = 0.0;     ///< wall time of this call
+};
+
+class Mapper {
+ public:
+  /// `raster` is used for every render; its thread count is the mapping thread count.
+  Mapper(const MapperConfig& config, const raster::RasterConfig& raster);  // configs validate
+  ~Mapper();
+
+  /// Steps 1-4 above for a new keyframe. Returns what was done.
+  MappingResult add_keyframe(Keyframe keyframe);
+
+  /// Extra optimisation iterations over the window (e.g. when idle, or a final refinement).
+  /// Returns the number run.
+  int refine(int iterations, double budget_ms);
+
+  /// Compaction hook: keeps Gaussians with keep[i] != 0, remapping the optimiser state.
+  void compact(const std::vector<uint8_t>& keep);  // keep: [N]
+
+  const GaussianMap& map() const { return map_; }
+  const std::deque<Keyframe>& window() const { return window_; }
+
+ private:
+  struct Optimizer;  // Adam state, one moment pair per parameter array, and per-step buffers
+  /// Renders `kf` (optimisation pixel subset) and returns its loss; with `apply`, also one
+  /// backward pass and Adam step; without, updates the map statistics from the render.
+  double optimise_step(const Keyframe& kf, bool apply);
+  int64_t expand(const Keyframe& kf);
+  int64_t prune();
+  /// Runs up to `iterations` steps within `budget_ms` (<= 0: no limit), keeping `reserve_ms`
+  /// of the budget for work after the loop. `newest_first`: even iterations use the newest
+  /// keyframe, odd ones a random earlier one; otherwise every keyframe is drawn at random.
+  /// Returns the iterations run; *first_loss gets the first one's loss (if not null).
+  int iterate(int iterations, double budget_ms, double elapsed_ms, double reserve_ms,
+              bool newest_first, double* first_loss);
+  const Keyframe& pick_keyframe(int iteration, bool newest_first);
+  void update_stats(const raster::RenderOutput& render);
+
+  MapperConfig config_;
+  int num_threads_ = 1;  // from the RasterConfig
+  GaussianMap map_;
+  std::unique_ptr<raster::Rasterizer> raster_;
+  std::unique_ptr<Optimizer> adam_;
+  std::deque<Keyframe> window_;
+  std::mt19937 rng_;
+};
+
+}  // namespace splatmap

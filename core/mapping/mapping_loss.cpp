@@ -1,0 +1,99 @@
+#include "core/mapping/mapping_loss.hpp"
+
+#include <cmath>
+
+namespace splatmap {
+namespace {
+
+inline float sign(float x) { return x > 0.0f ? 1.0f : (x < 0.0f ? -1.0f : 0.0f); }
+
+/// Loss of pixel p (index y * W + x); writes its gradients, scaled by inv_p = 1 / P.
+inline double pixel_loss(const raster::RenderOutput& r, const float* rgb, const float* depth,
+                         const float* weight, int32_t p, const ImageLossWeights& w, float inv_p,
+                         float* v_color, float* v_depth) {
+  const float wp = weight[p];
+  const float* c = &r.color[3 * static_cast<size_t>(p)];
+  const float* c_obs = &rgb[3 * static_cast<size_t>(p)];
+  double loss = 0.0;
+  if (wp > 0.0f) {
+    const float kc = wp * w.color / 3.0f;
+    for (int k = 0; k < 3; ++k) {
+      const float e = c[k] - c_obs[k];
+      loss += kc * std::abs(e);
+      v_color[3 * p + k] = kc * inv_p * sign(e);
+    }
+    const float d_obs = depth[p];
+    if (d_obs > 0.0f) {
+      const float e = r.depth[p] - d_obs;
+      loss += wp * w.depth * std::abs(e);
+      v_depth[p] = wp * w.depth * inv_p * sign(e);
+    } else {
+      v_depth[p] = 0.0f;
+    }
+  } else {
+    for (int k = 0; k < 3; ++k) v_color[3 * p + k] = 0.0f;
+    v_depth[p] = 0.0f;
+  }
+  return loss;
+}
+
+}  // namespace
+
+double image_loss(const raster::RenderOutput& render, const ProcessedFrame& frame,
+                  std::span<const int32_t> pixel_ids, const ImageLossWeights& weights,
+                  float* v_color, float* v_depth) {
+  SPLATMAP_CHECK(render.width == frame.width() && render.height == frame.height(),
+                 "image_loss: render and frame sizes differ");
+  SPLATMAP_CHECK(
+      frame.rgb.isContinuous() && frame.depth_m.isContinuous() && frame.weight.isContinuous(),
+      "image_loss: frame images must be continuous");
+  const float* rgb = frame.rgb.ptr<float>();
+  const float* depth = frame.depth_m.ptr<float>();
+  const float* weight = frame.weight.ptr<float>();
+  const int32_t total = render.width * render.height;
+  const int32_t count = pixel_ids.empty() ? total : static_cast<int32_t>(pixel_ids.size());
+  if (count == 0) return 0.0;
+  const float inv_p = 1.0f / static_cast<float>(count);
+  double sum = 0.0;
+  for (int32_t k = 0; k < count; ++k) {
+    const int32_t p = pixel_ids.empty() ? k : pixel_ids[static_cast<size_t>(k)];
+    sum += pixel_loss(render, rgb, depth, weight, p, weights, inv_p, v_color, v_depth);
+  }
+  return sum / count;
+}
+
+double isotropy_loss(const GaussianMap& map, std::span<const uint8_t> active, double weight,
+                     std::vector<float>* v_log_scales) {
+  const size_t n = map.size();
+  SPLATMAP_CHECK(active.size() == n && (v_log_scales == nullptr || v_log_scales->size() == 3 * n),
+                 "isotropy_loss: arrays not sized to the map");
+  size_t count = 0;
+  for (uint8_t a : active) count += a != 0;
+  if (count == 0 || weight == 0.0) return 0.0;
+  const float k = static_cast<float>(weight / (3.0 * static_cast<double>(count)));
+  const std::span<const float> log_s = map.log_scales();
+  double sum = 0.0;
+  for (size_t i = 0; i < n; ++i) {
+    if (active[i] == 0) continue;
+    float s[3];
+    for (int j = 0; j < 3; ++j) s[j] = std::exp(log_s[3 * i + j]);
+    const float mean = (s[0] + s[1] + s[2]) / 3.0f;
+    float sgn[3];
+    for (int j = 0; j < 3; ++j) {
+      sum += std::abs(s[j] - mean);
+      sgn[j] = sign(s[j] - mean);
+    }
+    // d/ds_j sum_k |s_k - mean| = sgn_j - mean_k(sgn_k); chain rule ds_j/dlog_s_j = s_j.
+    if (v_log_scales == nullptr) continue;
+    const float sgn_mean = (sgn[0] + sgn[1] + sgn[2]) / 3.0f;
+    for (int j = 0; j < 3; ++j) (*v_log_scales)[3 * i + j] += k * (sgn[j] - sgn_mean) * s[j];
+  }
+  return weight * sum / (3.0 * static_cast<double>(count));
+}
+
+void render_to_rgb8(const raster::RenderOutput& render, cv::Mat& out) {
+  cv::Mat(render.height, render.width, CV_32FC3, const_cast<float*>(render.color.data()))
+      .convertTo(out, CV_8UC3, 255.0);
+}
+
+}  // namespace splatmap

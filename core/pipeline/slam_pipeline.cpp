@@ -1,0 +1,143 @@
+#include "core/pipeline/slam_pipeline.hpp"
+
+#include <chrono>
+#include <string>
+
+namespace splatmap {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+raster::RasterConfig with_threads(raster::RasterConfig config, int threads) {
+  config.num_threads = threads;
+  return config;
+}
+
+}  // namespace
+
+Status PipelineConfig::validate() const {
+  if (auto e = processing.validate()) return e;
+  if (auto e = tracking.validate()) return e;
+  if (auto e = keyframes.validate()) return e;
+  if (auto e = mapping.validate()) return e;
+  if (auto e = raster.validate()) return e;
+  auto bad = [](const std::string& m) { return Error{ErrorCode::kInvalidArgument, m}; };
+  if (tracking_threads < 1) {
+    return bad("tracking_threads must be >= 1, got " + std::to_string(tracking_threads));
+  }
+  if (mapping_threads < 1) {
+    return bad("mapping_threads must be >= 1, got " + std::to_string(mapping_threads));
+  }
+  return std::nullopt;
+}
+
+SlamPipeline::SlamPipeline(const PipelineConfig& config)
+    : config_(config),
+      tracker_(config.tracking, with_threads(config.raster, config.tracking_threads)),
+      selector_(config.keyframes),
+      mapper_(config.mapping, with_threads(config.raster, config.mapping_threads)) {
+  SPLATMAP_CHECK(!config.validate(), "SlamPipeline: invalid config");
+}
+
+SlamPipeline::~SlamPipeline() = default;
+
+FrameResult SlamPipeline::track(const RgbdFrame& frame) {
+  const auto t0 = Clock::now();
+  FrameResult out;
+  out.index = frame.index;
+  out.t_s = frame.t_s;
+  prepare_frame(frame, config_.processing, frame_);  // masks enter here as frame_.weight
+  out.timings.prepare_ms = ms_since(t0);
+  const std::shared_ptr<const GaussianMap> map = map_snapshot();
+  if (!map) {  // initialisation: the first frame becomes keyframe 0 at the identity pose
+    out.state = TrackingState::kInitializing;
+    if (!initialised_) {
+      initialised_ = true;
+      tracker_.reset(SE3::identity(), frame.t_s);
+      selector_.force(SE3::identity());
+      keyframe_poses_.push_back(SE3::identity());
+      pending_ = Keyframe{next_keyframe_id_++, frame_.clone(), SE3::identity()};
+      out.is_keyframe = true;
+    }
+    out.timings.track_ms = ms_since(t0);
+    return out;
+  }
+  const TrackingResult tracked = tracker_.track(frame_, *map, keyframe_poses_);
+  out.T_w_c = tracked.T_w_c;
+  out.state = tracked.state;
+  out.quality = tracked.quality;
+  out.timings.render_ms = tracked.render_ms;
+  out.timings.coarse_ms = tracked.coarse_ms;
+  out.timings.fine_ms = tracked.fine_ms;
+  out.map_size = static_cast<int64_t>(map->size());
+  {
+    const std::lock_guard<std::mutex> lock(map_mutex_);
+    out.map_version = map_version_;
+  }
+  // While lost the map is not updated: no keyframes.
+  if (tracked.state != TrackingState::kLost && selector_.select(out.T_w_c, out.quality)) {
+    keyframe_poses_.push_back(out.T_w_c);
+    pending_ = Keyframe{next_keyframe_id_++, frame_.clone(), out.T_w_c};
+    out.is_keyframe = true;
+  }
+  out.timings.track_ms = ms_since(t0);
+  return out;
+}
+
+std::optional<Keyframe> SlamPipeline::take_keyframe() {
+  std::optional<Keyframe> out = std::move(pending_);
+  pending_.reset();
+  return out;
+}
+
+MappingResult SlamPipeline::map(Keyframe keyframe) {
+  MappingResult result = mapper_.add_keyframe(std::move(keyframe));
+  publish_map();
+  return result;
+}
+
+int SlamPipeline::refine(int iterations, double budget_ms) {
+  const int done = mapper_.refine(iterations, budget_ms);
+  if (done > 0) publish_map();
+  return done;
+}
+
+void SlamPipeline::compact(const std::vector<uint8_t>& keep) {
+  mapper_.compact(keep);
+  publish_map();
+}
+
+FrameResult SlamPipeline::process(const RgbdFrame& frame) {
+  FrameResult result = track(frame);
+  if (std::optional<Keyframe> kf = take_keyframe()) {
+    const auto t0 = Clock::now();
+    map(std::move(*kf));
+    result.timings.map_ms = ms_since(t0);
+  }
+  return result;
+}
+
+std::shared_ptr<const GaussianMap> SlamPipeline::map_snapshot() const {
+  const std::lock_guard<std::mutex> lock(map_mutex_);
+  return published_;
+}
+
+void SlamPipeline::publish_map() {
+  std::shared_ptr<GaussianMap> next;
+  {
+    const std::lock_guard<std::mutex> lock(map_mutex_);
+    if (spare_ && spare_.use_count() == 1) next = std::move(spare_);
+  }
+  if (!next) next = std::make_shared<GaussianMap>(mapper_.map().sh_degree());
+  *next = mapper_.map();  // copy outside the lock; vectors keep their capacity
+  const std::lock_guard<std::mutex> lock(map_mutex_);
+  spare_ = std::const_pointer_cast<GaussianMap>(published_);
+  published_ = std::move(next);
+  ++map_version_;
+}
+
+}  // namespace splatmap

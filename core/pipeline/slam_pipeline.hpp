@@ -1,0 +1,110 @@
+#pragma once
+// The SLAM pipeline: a thin orchestrator over the stages, in the order of the paper.
+//   tracking side, one call per frame:  prepare (resolution, weight mask) -> track -> keyframe?
+//   mapping side, one call per keyframe: expand -> optimise -> prune -> publish the map
+// The two sides may run on two threads owned by the caller (the service): track() and map()
+// are safe to call concurrently; each side must be driven by one thread. Tracking always renders
+// the latest published map, so mapping never blocks it. process() runs both in turn
+// (deterministic: used by tests and by offline runs that ask for it).
+
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <vector>
+
+#include "core/common/status.hpp"
+#include "core/frame/processed_frame.hpp"
+#include "core/frame/rgbd_frame.hpp"
+#include "core/mapping/keyframe.hpp"
+#include "core/mapping/mapper.hpp"
+#include "core/pipeline/keyframe_selector.hpp"
+#include "core/tracking/tracker.hpp"
+
+namespace splatmap {
+
+struct PipelineConfig {
+  ProcessingConfig processing;
+  TrackerConfig tracking;
+  KeyframeConfig keyframes;
+  MapperConfig mapping;
+  raster::RasterConfig raster;  ///< rasterizer settings (its num_threads is not used)
+  int tracking_threads = 1;     ///< rasterizer threads of the tracking side (>= 1)
+  int mapping_threads = 1;      ///< rasterizer threads of the mapping side (>= 1)
+
+  /// Checks every stage's config; the error names the field and its bound.
+  Status validate() const;
+};
+
+struct StageTimings {
+  double prepare_ms = 0.0;  ///< resolution change, conversion, masks
+  double render_ms = 0.0;   ///< model render at the prediction
+  double coarse_ms = 0.0;   ///< Gauss-Newton stage
+  double fine_ms = 0.0;     ///< render-and-compare stage
+  double track_ms = 0.0;    ///< whole track() call
+  double map_ms = 0.0;      ///< mapping of this frame's keyframe when run by process()
+};
+
+/// What every frame returns.
+struct FrameResult {
+  int64_t index = 0;
+  double t_s = 0.0;
+  SE3 T_w_c;
+  TrackingState state = TrackingState::kInitializing;
+  TrackingQuality quality;
+  bool is_keyframe = false;
+  int64_t map_size = 0;     ///< Gaussians in the map tracking used
+  int64_t map_version = 0;  ///< publication count of that map (0 = none yet)
+  StageTimings timings;
+};
+
+class SlamPipeline {
+ public:
+  explicit SlamPipeline(const PipelineConfig& config);  // config must validate (checked)
+  ~SlamPipeline();
+
+  /// Tracking side. Until the first keyframe has been mapped, frames initialise (the first one
+  /// is the keyframe at the identity pose; later ones wait and are reported as initializing).
+  FrameResult track(const RgbdFrame& frame);
+  /// The keyframe chosen by the last track(), moved out; empty if it chose none.
+  std::optional<Keyframe> take_keyframe();
+
+  /// Mapping side: maps a keyframe and publishes the new map for tracking.
+  MappingResult map(Keyframe keyframe);
+  /// Mapping side: extra optimisation over the keyframe window, then publishes. Returns the
+  /// iterations run.
+  int refine(int iterations, double budget_ms);
+  /// Mapping side compaction hook: keeps Gaussians with keep[i] != 0 (optimiser remapped).
+  void compact(const std::vector<uint8_t>& keep);
+
+  /// track() then, for a keyframe, map(); timings.map_ms says how long mapping took.
+  FrameResult process(const RgbdFrame& frame);
+
+  /// The latest published map (thread-safe); null before the first keyframe is mapped.
+  std::shared_ptr<const GaussianMap> map_snapshot() const;
+  /// The last frame track() prepared (tracking side).
+  const ProcessedFrame& last_frame() const { return frame_; }
+  const PipelineConfig& config() const { return config_; }
+
+ private:
+  void publish_map();
+
+  PipelineConfig config_;
+  // Tracking side.
+  ProcessedFrame frame_;
+  Tracker tracker_;
+  KeyframeSelector selector_;
+  std::vector<SE3> keyframe_poses_;
+  std::optional<Keyframe> pending_;
+  int64_t next_keyframe_id_ = 0;
+  bool initialised_ = false;
+  // Mapping side.
+  Mapper mapper_;
+  // Shared: the published map.
+  mutable std::mutex map_mutex_;
+  std::shared_ptr<const GaussianMap> published_;
+  std::shared_ptr<GaussianMap> spare_;  // the previous publication, reused when nobody holds it
+  int64_t map_version_ = 0;
+};
+
+}  // namespace splatmap

@@ -1,0 +1,8 @@
+target_sources(splatmap_core PRIVATE
+  model_frame.cpp
+  coarse_pyramid.cpp
+  coarse_residuals.cpp
+  coarse_tracker.cpp
+  fine_tracker.cpp
+  tracker.cpp
+)

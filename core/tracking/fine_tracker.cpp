@@ -1,0 +1,398 @@
+#include "core/tracking/fine_tracker.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <string>
+
+#include "core/common/check.hpp"
+
+namespace splatmap {
+
+namespace {
+
+constexpr double kAdamBeta1 = 0.9;    // Adam first-moment decay (Kingma & Ba defaults)
+constexpr double kAdamBeta2 = 0.999;  // Adam second-moment decay
+// Adam denominator guard. Pose gradients of the mean L1 loss are O(1e-2..1e1) per unit (m, rad)
+// on the scenes measured, so 1e-8 never dominates sqrt(v) unless a direction has no signal.
+constexpr double kAdamEps = 1e-8;
+/// Loss reported when no render ran or no pixel was usable.
+constexpr double kNoLoss = std::numeric_limits<double>::infinity();
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+/// A 2x2 block whose valid depths spread more than this (relative to the nearest) spans a depth
+/// edge; its half-resolution depth is left invalid rather than blended across the edge.
+constexpr float kMaxBlockDepthSpreadRel = 0.1f;
+
+float sign(float x) { return static_cast<float>((x > 0.0f) - (x < 0.0f)); }
+
+/// Half-resolution depth of a 2x2 block: the mean of its valid samples (the block centre's depth
+/// on a smooth surface, unlike any single sample), 0 if none is valid or they span an edge.
+float block_depth(float d00, float d01, float d10, float d11) {
+  float sum = 0.0f, lo = std::numeric_limits<float>::max(), hi = 0.0f;
+  int n = 0;
+  for (const float d : {d00, d01, d10, d11}) {
+    if (!(d > 0.0f)) continue;
+    sum += d;
+    lo = std::min(lo, d);
+    hi = std::max(hi, d);
+    ++n;
+  }
+  if (n == 0 || hi - lo > kMaxBlockDepthSpreadRel * lo) return 0.0f;
+  return sum / static_cast<float>(n);
+}
+
+Status bad(const std::string& field, const std::string& bound, double got) {
+  return Error{ErrorCode::kInvalidArgument,
+               "tracking.fine." + field + " must be " + bound + ", got " + std::to_string(got)};
+}
+
+}  // namespace
+
+Status FineTrackerConfig::validate() const {
+  if (half_res_iterations < 0) return bad("half_res_iterations", ">= 0", half_res_iterations);
+  if (max_iterations < 0) return bad("max_iterations", ">= 0", max_iterations);
+  if (!(lr_translation_m > 0.0) || !std::isfinite(lr_translation_m)) {
+    return bad("lr_translation_m", "finite and > 0", lr_translation_m);
+  }
+  if (!(lr_rotation_rad > 0.0) || !std::isfinite(lr_rotation_rad)) {
+    return bad("lr_rotation_rad", "finite and > 0", lr_rotation_rad);
+  }
+  if (!(color_weight >= 0.0 && color_weight <= 1.0)) {
+    return bad("color_weight", "in [0, 1]", color_weight);
+  }
+  if (!(outlier_median_factor >= 1.0)) {
+    return bad("outlier_median_factor", ">= 1", outlier_median_factor);
+  }
+  if (!(reliable_depth_eps_m > 0.0)) {
+    return bad("reliable_depth_eps_m", "> 0", reliable_depth_eps_m);
+  }
+  if (!(min_alpha > 0.0 && min_alpha <= 1.0)) return bad("min_alpha", "in (0, 1]", min_alpha);
+  if (pixel_stride < 1) return bad("pixel_stride", ">= 1", pixel_stride);
+  return std::nullopt;
+}
+
+/// Best iterate and timing of one phase (one resolution).
+struct PhaseRecord {
+  int renders = 0;
+  double render_ms_sum = 0.0;
+  double first_loss = kNoLoss;
+  double best_loss = kNoLoss;
+  SE3 best_T_c_w;
+};
+
+struct FineTracker::RunState {
+  RunState(double budget, const SE3& T_c_w_init, const FineTrackerConfig& config)
+      : budget_ms(budget), T_c_w(T_c_w_init) {
+    lr << Eigen::Vector3d::Constant(config.lr_translation_m),
+        Eigen::Vector3d::Constant(config.lr_rotation_rad);
+    phase.best_T_c_w = T_c_w_init;
+  }
+
+  Clock::time_point start = Clock::now();
+  double budget_ms;
+  SE3 T_c_w;  // current iterate
+  Vector6d lr;
+  Vector6d adam_m = Vector6d::Zero(), adam_v = Vector6d::Zero();
+  int adam_t = 0;
+  int iterations = 0;
+  PhaseRecord phase, previous;
+  double first_estimate_ms = 0.0;     // cost guess for the phase's first render
+  std::optional<SE3> fallback_T_c_w;  // restart pose if the next render is worse than the best
+
+  /// True if one more render (mean of the phase so far, else the estimate) fits the budget.
+  bool allows_another() const {
+    if (budget_ms <= 0.0) return true;
+    const double next_ms =
+        phase.renders > 0 ? phase.render_ms_sum / phase.renders : first_estimate_ms;
+    return ms_since(start) + next_ms <= budget_ms;
+  }
+  /// Starts a phase whose renders cost about `cost_ratio` times the previous phase's.
+  void begin_phase(double cost_ratio) {
+    if (phase.renders > 0) {
+      first_estimate_ms = phase.render_ms_sum / phase.renders * cost_ratio;
+      previous = phase;
+    }
+    phase = PhaseRecord{};
+    phase.best_T_c_w = T_c_w;
+  }
+  /// Loss of the current iterate T_c_w.
+  void record_loss(double loss) {
+    if (phase.renders == 0) phase.first_loss = loss;
+    if (loss < phase.best_loss) {
+      phase.best_loss = loss;
+      phase.best_T_c_w = T_c_w;
+    }
+  }
+  void record_time(Clock::time_point t0) {
+    phase.render_ms_sum += ms_since(t0);
+    ++phase.renders;
+  }
+  void reset_adam() {
+    adam_m.setZero();
+    adam_v.setZero();
+    adam_t = 0;
+  }
+  Vector6d adam_step(const Vector6d& grad) {
+    ++adam_t;
+    adam_m = kAdamBeta1 * adam_m + (1.0 - kAdamBeta1) * grad;
+    adam_v = kAdamBeta2 * adam_v + (1.0 - kAdamBeta2) * grad.cwiseAbs2();
+    const double c1 = 1.0 - std::pow(kAdamBeta1, adam_t);
+    const double c2 = 1.0 - std::pow(kAdamBeta2, adam_t);
+    const Vector6d denom = ((adam_v / c2).cwiseSqrt().array() + kAdamEps).matrix();
+    return lr.cwiseProduct((adam_m / c1).cwiseQuotient(denom));
+  }
+};
+
+FineTracker::FineTracker(const FineTrackerConfig& config) : config_(config) {
+  SPLATMAP_CHECK(!config.validate().has_value(), "FineTrackerConfig does not validate");
+}
+
+void FineTracker::update_grid(Level& level) const {
+  const int w = level.camera.width, h = level.camera.height;
+  if (level.grid_width == w && level.grid_height == h) return;
+  level.pixel_ids = raster::strided_pixels(w, h, config_.pixel_stride);
+  level.grid_width = w;
+  level.grid_height = h;
+}
+
+void FineTracker::make_half_level(const ProcessedFrame& frame) {
+  half_.camera = frame.camera.scaled(1);
+  const int w = half_.camera.width, h = half_.camera.height;
+  half_.rgb.create(h, w, CV_32FC3);
+  half_.depth_m.create(h, w, CV_32FC1);
+  half_.weight.create(h, w, CV_32FC1);
+  for (int y = 0; y < h; ++y) {
+    const cv::Vec3f* rgb0 = frame.rgb.ptr<cv::Vec3f>(2 * y);
+    const cv::Vec3f* rgb1 = frame.rgb.ptr<cv::Vec3f>(2 * y + 1);
+    const float* d0 = frame.depth_m.ptr<float>(2 * y);
+    const float* d1 = frame.depth_m.ptr<float>(2 * y + 1);
+    const float* w0 = frame.weight.ptr<float>(2 * y);
+    const float* w1 = frame.weight.ptr<float>(2 * y + 1);
+    cv::Vec3f* rgb = half_.rgb.ptr<cv::Vec3f>(y);
+    float* depth = half_.depth_m.ptr<float>(y);
+    float* weight = half_.weight.ptr<float>(y);
+    for (int x = 0; x < w; ++x) {
+      const int a = 2 * x, b = 2 * x + 1;
+      rgb[x] = 0.25f * (rgb0[a] + rgb0[b] + rgb1[a] + rgb1[b]);
+      depth[x] = block_depth(d0[a], d0[b], d1[a], d1[b]);
+      // A block touching a masked pixel is masked.
+      weight[x] = std::min(std::min(w0[a], w0[b]), std::min(w1[a], w1[b]));
+    }
+  }
+}
+
+void FineTracker::select_reliable(const GaussianMap& map, const SE3& T_c_w) {
+  reliable_ids_.clear();
+  reliable_ids_.reserve(map.size());
+  const Eigen::Matrix3f R = T_c_w.rotation_matrix().cast<float>();
+  const Eigen::Vector3f t = T_c_w.translation().cast<float>();
+  const PinholeCamera& cam = full_.camera;
+  const std::span<const float> means = map.means();  // [N, 3]
+  const float eps = static_cast<float>(config_.reliable_depth_eps_m);
+  for (size_t i = 0; i < map.size(); ++i) {
+    const Eigen::Vector3f p_c =
+        R * Eigen::Vector3f(means[3 * i], means[3 * i + 1], means[3 * i + 2]) + t;
+    if (!(p_c.z() > 0.0f)) continue;
+    // Nearest pixel centre (pixel centres at integers); inside iff u in [-0.5, W - 0.5).
+    const double u = cam.fx * p_c.x() / p_c.z() + cam.cx + 0.5;
+    const double v = cam.fy * p_c.y() / p_c.z() + cam.cy + 0.5;
+    if (!(u >= 0.0 && v >= 0.0 && u < cam.width && v < cam.height)) continue;
+    const float d_obs = full_.depth_m.at<float>(static_cast<int>(v), static_cast<int>(u));
+    if (d_obs > 0.0f && std::abs(p_c.z() - d_obs) < eps) {
+      reliable_ids_.push_back(static_cast<int32_t>(i));
+    }
+  }
+}
+
+FineTracker::LossStats FineTracker::pixel_losses(const raster::RenderOutput& out,
+                                                 const Level& level) {
+  const std::vector<int32_t>& ids = level.pixel_ids;
+  const auto* obs_rgb = level.rgb.ptr<float>();  // [H, W, 3]
+  const auto* obs_depth = level.depth_m.ptr<float>();
+  const auto* obs_weight = level.weight.ptr<float>();
+  const float cw = static_cast<float>(config_.color_weight) / 3.0f;
+  const float dw = 1.0f - static_cast<float>(config_.color_weight);
+  const float min_alpha = static_cast<float>(config_.min_alpha);
+  loss_.resize(ids.size());
+  loss_sorted_.clear();
+  loss_sorted_.reserve(ids.size());
+  for (size_t i = 0; i < ids.size(); ++i) {
+    const auto p = static_cast<size_t>(ids[i]);
+    const float d_obs = obs_depth[p], wt = obs_weight[p];
+    loss_[i] = -1.0f;  // not usable
+    if (!(d_obs > 0.0f) || !(wt > 0.0f) || !(out.alpha[p] >= min_alpha)) continue;
+    const float* c = &out.color[3 * p];
+    const float* o = &obs_rgb[3 * p];
+    const float color_l1 = std::abs(c[0] - o[0]) + std::abs(c[1] - o[1]) + std::abs(c[2] - o[2]);
+    loss_[i] = wt * (cw * color_l1 + dw * std::abs(out.depth[p] - d_obs));
+    loss_sorted_.push_back(loss_[i]);
+  }
+  LossStats stats;
+  stats.mean = kNoLoss;
+  if (loss_sorted_.empty()) return stats;
+  const auto mid = loss_sorted_.begin() + static_cast<std::ptrdiff_t>(loss_sorted_.size() / 2);
+  std::nth_element(loss_sorted_.begin(), mid, loss_sorted_.end());
+  stats.threshold = config_.outlier_median_factor * static_cast<double>(*mid);
+  double sum = 0.0;
+  for (const float l : loss_) {
+    if (l < 0.0f || l > stats.threshold) continue;
+    sum += l;
+    ++stats.count;
+  }
+  stats.mean = sum / static_cast<double>(stats.count);  // count >= 1: the median is an inlier
+  return stats;
+}
+
+void FineTracker::pixel_gradients(const raster::RenderOutput& out, const Level& level,
+                                  const LossStats& stats) {
+  const size_t num_pixels = static_cast<size_t>(out.width) * static_cast<size_t>(out.height);
+  v_color_.assign(3 * num_pixels, 0.0f);
+  v_depth_.assign(num_pixels, 0.0f);
+  const auto* obs_rgb = level.rgb.ptr<float>();  // [H, W, 3]
+  const auto* obs_depth = level.depth_m.ptr<float>();
+  const auto* obs_weight = level.weight.ptr<float>();
+  const float inv_count = 1.0f / static_cast<float>(stats.count);
+  const float cw = static_cast<float>(config_.color_weight) / 3.0f * inv_count;
+  const float dw = (1.0f - static_cast<float>(config_.color_weight)) * inv_count;
+  for (size_t i = 0; i < loss_.size(); ++i) {
+    if (loss_[i] < 0.0f || loss_[i] > stats.threshold) continue;
+    const auto p = static_cast<size_t>(level.pixel_ids[i]);
+    const float wt = obs_weight[p];
+    for (size_t k = 0; k < 3; ++k) {
+      v_color_[3 * p + k] = wt * cw * sign(out.color[3 * p + k] - obs_rgb[3 * p + k]);
+    }
+    v_depth_[p] = wt * dw * sign(out.depth[p] - obs_depth[p]);
+  }
+}
+
+double FineTracker::evaluate(raster::Rasterizer& raster, const GaussianMap& map, const Level& level,
+                             const SE3& T_c_w, std::span<const int32_t> gaussian_ids,
+                             Vector6d* grad) {
+  raster::RenderView view;
+  view.camera = level.camera;
+  view.T_c_w = T_c_w;
+  raster::RenderSubset subset;
+  subset.gaussian_ids = gaussian_ids;
+  if (config_.pixel_stride > 1) subset.pixel_ids = level.pixel_ids;
+  const raster::RenderOutput& out = raster.forward(map, view, subset);
+  const LossStats stats = pixel_losses(out, level);
+  if (grad == nullptr) return stats.mean;
+  grad->setZero();
+  if (stats.count == 0) return stats.mean;
+  pixel_gradients(out, level, stats);
+  raster::RenderGradInput grad_in;
+  grad_in.v_color = v_color_.data();
+  grad_in.v_depth = v_depth_.data();
+  raster.backward(grad_in, grads_, /*want_gaussians=*/false, /*want_pose=*/true);
+  *grad = grads_.v_pose;
+  return stats.mean;
+}
+
+bool FineTracker::run_phase(raster::Rasterizer& raster, const GaussianMap& map, const Level& level,
+                            std::span<const int32_t> gaussian_ids, int steps, bool final_eval,
+                            RunState& run) {
+  int done = 0;
+  bool evaluated_last = !final_eval;
+  while (done < steps || !evaluated_last) {
+    if (!run.allows_another()) return false;
+    const Clock::time_point t0 = Clock::now();
+    const bool step = done < steps;
+    const double best_before = run.phase.best_loss;
+    Vector6d grad;
+    const double loss =
+        evaluate(raster, map, level, run.T_c_w, gaussian_ids, step ? &grad : nullptr);
+    run.record_loss(loss);
+    if (run.fallback_T_c_w && loss > best_before) {
+      // The half-resolution phase ended worse than the initial pose: restart from that.
+      run.T_c_w = *run.fallback_T_c_w;
+      run.reset_adam();
+    } else if (step) {
+      run.T_c_w = SE3::exp(-run.adam_step(grad)) * run.T_c_w;
+      ++done;
+      ++run.iterations;
+    } else {
+      evaluated_last = true;
+    }
+    run.fallback_T_c_w.reset();
+    run.record_time(t0);
+  }
+  return true;
+}
+
+void FineTracker::run_full_phase(raster::Rasterizer& raster, const GaussianMap& map,
+                                 const SE3& T_c_w_init, RunState& run) {
+  // First full-resolution render estimated from the half-resolution ones: cost grows with the
+  // pixel count less than linearly (per-Gaussian work does not); measured full / half ratios on
+  // the synthetic room are 1.2 - 2.6 for 4x the pixels, so sqrt(pixel ratio).
+  const double pixel_ratio = static_cast<double>(full_.pixel_ids.size()) /
+                             static_cast<double>(std::max<size_t>(half_.pixel_ids.size(), 1));
+  run.begin_phase(std::sqrt(pixel_ratio));
+  if (run.previous.renders > 0) {
+    // The half-resolution optimum can lie off the full-resolution one (there Gaussians are
+    // smaller than a pixel and the front-most of each 2x2 group dominates), so the initial pose
+    // competes at full resolution too: rendered first, it is the restart pose if the
+    // half-resolution result renders worse.
+    if (!run.allows_another()) return;
+    const Clock::time_point t0 = Clock::now();
+    const SE3 T_c_w_half = run.T_c_w;
+    run.T_c_w = T_c_w_init;
+    run.record_loss(evaluate(raster, map, full_, T_c_w_init, reliable_ids_, nullptr));
+    run.record_time(t0);
+    run.T_c_w = T_c_w_half;
+    run.fallback_T_c_w = T_c_w_init;
+  }
+  run_phase(raster, map, full_, reliable_ids_, config_.max_iterations, /*final_eval=*/true, run);
+}
+
+FineResult FineTracker::refine(raster::Rasterizer& raster, const GaussianMap& map,
+                               const ProcessedFrame& frame, const SE3& T_w_c_init,
+                               double budget_ms) {
+  SPLATMAP_CHECK(frame.rgb.type() == CV_32FC3 && frame.depth_m.type() == CV_32FC1 &&
+                     frame.weight.type() == CV_32FC1 && frame.rgb.isContinuous() &&
+                     frame.depth_m.isContinuous() && frame.weight.isContinuous(),
+                 "FineTracker::refine: frame buffers must be continuous CV_32F");
+  RunState run(budget_ms, T_w_c_init.inverse(), config_);
+  full_.camera = frame.camera;
+  full_.rgb = frame.rgb;  // shallow views, valid for this call
+  full_.depth_m = frame.depth_m;
+  full_.weight = frame.weight;
+  update_grid(full_);
+  FineResult result;
+  result.T_w_c = T_w_c_init;
+  result.loss_initial = result.loss_final = kNoLoss;
+  if (map.empty()) return result;
+
+  const bool full_phase = config_.max_iterations > 0;
+  bool in_budget = true;
+  if (config_.half_res_iterations > 0) {
+    make_half_level(frame);
+    update_grid(half_);
+    in_budget = run_phase(raster, map, half_, {}, config_.half_res_iterations,
+                          /*final_eval=*/!full_phase, run);
+  }
+  if (full_phase && in_budget) {
+    select_reliable(map, run.T_c_w);
+    result.reliable_gaussians = static_cast<int64_t>(reliable_ids_.size());
+    // An empty subset would mean "all Gaussians": no full-resolution phase then.
+    if (!reliable_ids_.empty()) run_full_phase(raster, map, T_w_c_init.inverse(), run);
+  }
+  // The last phase that rendered gives the result (losses of different phases don't compare).
+  const PhaseRecord& record = run.phase.renders > 0 ? run.phase : run.previous;
+  if (record.renders > 0) {
+    result.T_w_c = record.best_T_c_w.inverse();
+    result.loss_initial = record.first_loss;
+    result.loss_final = record.best_loss;
+  }
+  result.iterations = run.iterations;
+  return result;
+}
+
+}  // namespace splatmap

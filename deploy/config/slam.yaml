@@ -1,0 +1,83 @@
+# splatmap SLAM pipeline configuration (PipelineConfig, core/pipeline/slam_pipeline.hpp).
+# Written by format_pipeline_config() (service/config/pipeline_config_file.hpp). Keys that a
+# file leaves out keep their defaults, so a file may list only the values it changes.
+
+processing:
+  width: 320                           # processing width, px (height keeps the aspect); 0 = input size
+  min_depth_m: 0.1                     # depth below this is invalid, metres
+  max_depth_m: 5.0                     # depth beyond this is invalid, metres
+
+tracking:
+  fine_enabled: true                   # run the fine (render-and-compare) stage
+  budget_ms: 70.0                      # per-frame tracking budget (render+coarse+fine), ms; <= 0 = none
+  model_min_alpha: 0.5                 # model pixels with less rendered opacity are holes
+  lost_min_inlier_ratio: 0.3           # lost below this inlier ratio
+  lost_max_rms_geo_m: 0.03             # lost above this point-to-plane RMS, metres
+  lost_max_jump_m: 0.3                 # lost if the pose moves further from the prediction, m
+  lost_max_jump_deg: 30.0              # ... or turns further from it, degrees
+  recovery_keyframes: 3                # nearest keyframes tried per lost frame (>= 1)
+  recovery_max_point_distance_m: 0.25  # association distance while recovering, m
+  recovery_pyramid_levels: 4           # pyramid levels while recovering
+  coarse:
+    pyramid_levels: 3                  # levels, each half the previous size (>= 1)
+    max_iterations_per_level: 8        # Gauss-Newton iterations per level (>= 1)
+    geo_sigma_m: 0.01                  # geometric residual scale (residual / sigma), metres
+    photo_sigma: 0.05                  # photometric residual scale, intensity units
+    photo_weight: 1.0                  # weight of the photometric term relative to geometric (>= 0)
+    huber_k: 2.0                       # Huber threshold on the scaled residual
+    max_point_distance_m: 0.08         # association rejected beyond this 3D distance, metres
+    max_normal_depth_jump_m: 0.05      # model normals invalid across larger depth jumps, m
+    min_gradient: 0.0                  # photometric pixels need |grad I_m| above this (per px)
+    convergence_eps: 1.0e-5            # stop a level when |delta| (rad / m) is below this
+    lm_lambda: 1.0e-4                  # Levenberg damping added to the diagonal, relative
+  fine:
+    half_res_iterations: 3             # iterations at half resolution, all Gaussians (>= 0)
+    max_iterations: 6                  # iterations at full resolution, reliable Gaussians (>= 0)
+    lr_translation_m: 2.0e-4           # Adam step for rho, metres (GS-SLAM lr_t)
+    lr_rotation_rad: 5.0e-4            # Adam step for phi, radians (GS-SLAM lr_q)
+    color_weight: 0.8                  # photometric weight; depth gets 1 - this (GS-SLAM 0.8)
+    outlier_median_factor: 10.0        # ignore pixels with loss above this x median
+    reliable_depth_eps_m: 0.05         # reliable Gaussian: |z - D_obs| below this, metres
+    min_alpha: 0.5                     # pixels with rendered opacity below this are ignored
+    pixel_stride: 1                    # render every n-th pixel in x and y (>= 1)
+
+keyframes:
+  max_translation_m: 0.08              # new keyframe after this much motion, metres
+  max_rotation_deg: 8.0                # ... or this much rotation, degrees
+  min_overlap: 0.85                    # ... or when the inlier ratio drops below this, [0, 1]
+  max_interval: 5                      # ... or after this many frames (>= 1)
+
+mapping:
+  window_size: 8                       # keyframes in the sliding window (>= 1)
+  max_iterations: 30                   # optimisation iterations per keyframe (>= 0)
+  budget_ms: 400.0                     # time budget per keyframe, ms; <= 0 = no limit
+  pixel_stride: 1                      # optimise on every n-th pixel in x and y (>= 1)
+  color_weight: 0.8                    # L1 colour loss weight (GS-SLAM 0.8)
+  depth_weight: 0.3                    # L1 depth loss weight (GS-SLAM 0.3), per metre
+  isotropy_weight: 10.0                # weight of mean |s - mean(s)| over scales, per metre
+  lr_means_m: 2.0e-4                   # means, metres
+  lr_log_scales: 0.005                 # log-scales
+  lr_quats: 0.001                      # quaternion components
+  lr_opacity_logits: 0.05              # opacity logits
+  lr_sh_dc: 0.005                      # SH DC coefficients
+  seed_pixel_stride: 2                 # expansion samples every n-th pixel (>= 1)
+  seed_scale_factor: 0.5               # new Gaussian std-dev as a fraction of the seeding grid spacing on the surface (seed_pixel_stride px)
+  seed_opacity: 0.9                    # opacity of new Gaussians, (0, 1)
+  expand_min_alpha: 0.5                # render opacity below this = hole
+  expand_depth_error_m: 0.05           # observed surface in front of the render by more = new
+  expand_color_error: 0.3              # mean |colour error| above this (with depth agreeing within expand_depth_error_m) also seeds
+  prune_min_opacity: 0.05              # Gaussians more transparent than this are removed
+  prune_max_scale_m: 0.15              # Gaussians with a std-dev larger than this are removed
+  prune_free_space_m: 0.05             # floater: centre this far in front of observed depth
+  prune_free_space_votes: 2            # ... in at least this many window keyframes (>= 1)
+  seed: 7                              # random keyframe choice (deterministic)
+
+raster:
+  near_m: 0.01                         # Gaussians with camera z below this are culled, metres
+  low_pass_px2: 0.3                    # EWA low-pass: added to the 2D covariance diagonal, px^2
+  alpha_min: 0.003921569               # contributions with smaller alpha are skipped
+  alpha_max: 0.99                      # alpha is clamped to at most this
+  transmittance_min: 1.0e-4            # stop compositing a pixel below this transmittance
+
+tracking_threads: 1                    # rasterizer threads of the tracking side (>= 1)
+mapping_threads: 1                     # rasterizer threads of the mapping side (>= 1)

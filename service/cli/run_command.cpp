@@ -1,0 +1,242 @@
+// `splatmap run`: the SLAM pipeline over any source, offline or paced. Writes DIR/trajectory.txt
+// (TUM format, estimated camera-to-world poses), DIR/map.ply (3DGS PLY), DIR/groundtruth.txt
+// (when the source has it) and DIR/summary.json (ATE, render quality of the final map at the
+// estimated poses of every n-th frame with and without keyframes, frames/s, per-stage times,
+// map size, peak RSS). SIGINT/SIGTERM stop the run and still write everything.
+
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "core/pipeline/slam_pipeline.hpp"
+#include "drivers/source_factory.hpp"
+#include "service/cli/commands.hpp"
+#include "service/cli/run_report.hpp"
+#include "service/cli/source_options.hpp"
+#include "service/config/pipeline_config_file.hpp"
+#include "service/io/file_io.hpp"
+#include "service/io/map_file.hpp"
+#include "service/runtime/slam_runner.hpp"
+
+namespace splatmap::cli {
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void request_run_stop(int) { g_stop = true; }
+
+struct RunOptions {
+  SourceConfig source;
+  std::filesystem::path config_file;
+  std::filesystem::path out_dir = "out/run";
+  int64_t max_frames = -1;
+  bool sync_mapping = false;
+  int eval_every = 5;         // render-quality sample every n-th frame from n/2, plus every
+                              // keyframe (0 = off)
+  int final_refine = 0;       // extra mapping iterations over the window at the end
+  double progress_s = 5.0;    // progress line period, seconds (0 = off)
+};
+
+/// Everything the callbacks collect while the pipeline runs.
+struct RunLog {
+  Trajectory estimate, ground_truth;
+  std::vector<EvalSample> samples;
+  std::vector<double> track_ms, prepare_ms, render_ms, coarse_ms, fine_ms, map_ms;
+  std::vector<double> map_iterations;
+  std::vector<int64_t> sample_keyframe_ids;
+  int64_t last_map_size = 0;
+  int64_t keyframes = 0;
+};
+
+nlohmann::json stats_json(const RunnerStats& s) {
+  return {{"frames_read", s.frames_read},         {"frames_skipped", s.frames_skipped},
+          {"frames_dropped", s.frames_dropped},   {"frames_tracked", s.frames_tracked},
+          {"keyframes", s.keyframes},             {"keyframes_dropped", s.keyframes_dropped},
+          {"keyframes_mapped", s.keyframes_mapped}, {"lost_frames", s.lost_frames},
+          {"recoveries", s.recoveries},           {"stopped_early", s.stopped}};
+}
+
+Result<PipelineConfig> load_config(const RunOptions& o) {
+  if (o.config_file.empty()) return PipelineConfig{};
+  return load_pipeline_config_file(o.config_file);
+}
+
+/// The per-frame callback: trajectory, samples, timings, a progress line now and then.
+SlamRunner::ResultCallback make_result_callback(const RunOptions& o, RunLog& log,
+                                                const std::optional<int64_t>& total) {
+  auto last_progress = std::make_shared<std::chrono::steady_clock::time_point>(
+      std::chrono::steady_clock::now());
+  auto start = *last_progress;
+  return [&o, &log, total, last_progress, start](const FrameResult& r, const ProcessedFrame& f) {
+    if (r.state != TrackingState::kLost) log.estimate.push_back({r.t_s, r.T_w_c});
+    if (f.T_w_c_gt) log.ground_truth.push_back({r.t_s, *f.T_w_c_gt});
+    log.track_ms.push_back(r.timings.track_ms);
+    log.prepare_ms.push_back(r.timings.prepare_ms);
+    log.render_ms.push_back(r.timings.render_ms);
+    log.coarse_ms.push_back(r.timings.coarse_ms);
+    log.fine_ms.push_back(r.timings.fine_ms);
+    log.last_map_size = r.map_size;
+    if (r.is_keyframe) ++log.keyframes;
+    if (r.state == TrackingState::kLost) spdlog::debug("frame {} lost", r.index);
+    if (r.state == TrackingState::kRecovered) spdlog::info("frame {}: tracking recovered", r.index);
+    // Strided samples sit between the keyframes of a max_interval = eval_every cadence.
+    const bool strided = o.eval_every > 0 && r.index % o.eval_every == o.eval_every / 2;
+    if (o.eval_every > 0 && (strided || r.is_keyframe) && r.state != TrackingState::kLost) {
+      EvalSample s{cv::Mat(), f.camera, r.T_w_c, r.is_keyframe, strided};
+      f.rgb.convertTo(s.rgb8, CV_8UC3, 255.0);
+      log.samples.push_back(std::move(s));
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (o.progress_s > 0 && now - *last_progress > std::chrono::duration<double>(o.progress_s)) {
+      *last_progress = now;
+      const double s = std::chrono::duration<double>(now - start).count();
+      spdlog::info("frame {}{}  {:.1f} frames/s  map {} Gaussians  {} keyframes  {}", r.index + 1,
+                   total ? "/" + std::to_string(*total) : "", log.track_ms.size() / s,
+                   r.map_size, log.keyframes, tracking_state_name(r.state));
+    }
+  };
+}
+
+Status write_outputs(const RunOptions& o, const RunLog& log, const GaussianMap& map,
+                     const nlohmann::json& summary) {
+  std::error_code ec;
+  std::filesystem::create_directories(o.out_dir, ec);
+  if (auto e = write_tum_trajectory_file(o.out_dir / "trajectory.txt", log.estimate)) return e;
+  if (!log.ground_truth.empty()) {
+    if (auto e = write_tum_trajectory_file(o.out_dir / "groundtruth.txt", log.ground_truth)) {
+      return e;
+    }
+  }
+  if (auto e = write_ply_file(o.out_dir / "map.ply", map)) return e;
+  return write_file_atomic(o.out_dir / "summary.json", summary.dump(2) + "\n");
+}
+
+int run_slam(const RunOptions& o) {
+  Result<PipelineConfig> config = load_config(o);
+  if (!config) {
+    spdlog::error("bad config: {}", config.error().detail);
+    return 2;
+  }
+  auto source = open_source(o.source);
+  if (!source) {
+    spdlog::error("cannot open source: {}", source.error().to_string());
+    return 2;
+  }
+  FrameSource& src = **source;
+  spdlog::info("run: {} ({}x{}) processed at width {}, mapping {}, output {}", src.info().name,
+               src.info().camera.width, src.info().camera.height, config->processing.width,
+               o.sync_mapping ? "in turn" : "on its own thread", o.out_dir.string());
+  SlamPipeline pipeline(*config);
+  RunnerConfig runner_config;
+  runner_config.async_mapping = !o.sync_mapping;
+  runner_config.drop_frames = o.source.pacing.real_time;
+  runner_config.max_frames = o.max_frames;
+  RunLog log;
+  std::optional<int64_t> total = src.info().num_frames;
+  if (o.max_frames >= 0 && (!total || *total > o.max_frames)) total = o.max_frames;
+  std::mutex map_log_mutex;
+  auto on_mapped = [&](const MappingResult& m) {
+    const std::lock_guard<std::mutex> lock(map_log_mutex);
+    log.map_ms.push_back(m.time_ms);
+    log.map_iterations.push_back(m.iterations);
+  };
+  auto on_skip = [](int64_t n, const Error& e) {
+    spdlog::warn("frame {} skipped: {}", n, e.to_string());
+  };
+  g_stop = false;
+  std::signal(SIGINT, request_run_stop);
+  std::signal(SIGTERM, request_run_stop);
+  SlamRunner runner(pipeline, src, runner_config);
+  const RunnerStats stats =
+      runner.run(g_stop, make_result_callback(o, log, total), on_mapped, on_skip);
+  if (stats.stopped) spdlog::warn("stop requested: writing what was processed");
+  const auto t_refine = std::chrono::steady_clock::now();
+  if (o.final_refine > 0) pipeline.refine(o.final_refine, 0.0);
+  const double refine_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_refine).count();
+
+  const std::shared_ptr<const GaussianMap> map = pipeline.map_snapshot();
+  const GaussianMap empty_map;
+  const GaussianMap& final_map = map ? *map : empty_map;
+  const double fps = stats.wall_s > 0 ? stats.frames_tracked / stats.wall_s : 0.0;
+  nlohmann::json summary = {
+      {"source", src.info().name},
+      {"frames", stats.frames_tracked},
+      {"keyframes", stats.keyframes},
+      {"lost_frames", stats.lost_frames},
+      {"wall_s", stats.wall_s},
+      {"fps", fps},
+      {"final_refine_s", refine_s},
+      {"runner", stats_json(stats)},
+      {"ate", ate_json(log.ground_truth, log.estimate)},
+      {"map_size", final_map.size()},
+      {"peak_rss_mb", peak_rss_mib()},
+      {"processing", {{"width", pipeline.last_frame().width()},
+                      {"height", pipeline.last_frame().height()},
+                      {"sync_mapping", o.sync_mapping}}},
+      {"timings_ms",
+       {{"track", timing_json(log.track_ms)},
+        {"prepare", timing_json(log.prepare_ms)},
+        {"render", timing_json(log.render_ms)},
+        {"coarse", timing_json(log.coarse_ms)},
+        {"fine", timing_json(log.fine_ms)},
+        {"map_per_keyframe", timing_json(log.map_ms)}}},
+      {"mapping_iterations_per_keyframe", timing_json(log.map_iterations)},
+  };
+  for (const char* key : {"track", "map_per_keyframe"}) {  // flat keys for the bench table
+    const nlohmann::json t = summary["timings_ms"][key];
+    summary["timings_ms"][std::string(key) + "_median"] = t.is_null() ? nlohmann::json(0.0) : t["median"];
+  }
+  const nlohmann::json quality = render_quality_json(final_map, log.samples, config->raster);
+  summary["psnr_db"] = quality["psnr_db"];
+  summary["ssim"] = quality["ssim"];
+  summary["eval_samples"] = quality["samples"];
+  if (auto e = write_outputs(o, log, final_map, summary)) {
+    spdlog::error("{}", e->to_string());
+    return 1;
+  }
+  const auto& ate = summary["ate"];
+  spdlog::info("{} frames in {:.1f} s ({:.1f} frames/s), {} keyframes, {} lost; map {} Gaussians; "
+               "ATE RMSE {}; PSNR {} dB",
+               stats.frames_tracked, stats.wall_s, fps, stats.keyframes, stats.lost_frames,
+               final_map.size(),
+               ate.is_null() ? "n/a" : fmt::format("{:.2f} cm", ate["rmse_m"].get<double>() * 100),
+               quality["psnr_db"]["all"].is_null()
+                   ? "n/a"
+                   : fmt::format("{:.2f}", quality["psnr_db"]["all"].get<double>()));
+  spdlog::info("wrote {}/{{trajectory.txt, map.ply, summary.json}}", o.out_dir.string());
+  return 0;
+}
+
+}  // namespace
+
+void register_run_command(CLI::App& app, int& exit_code) {
+  auto opts = std::make_shared<RunOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "run", "Run the SLAM pipeline on a source; write trajectory, map and summary");
+  add_source_options(*cmd, opts->source);
+  cmd->add_option("--config", opts->config_file, "Pipeline YAML config (deploy/config/slam.yaml)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--out", opts->out_dir, "Output folder")->capture_default_str();
+  cmd->add_option("--max-frames", opts->max_frames, "Stop after this many frames (-1: all)")
+      ->capture_default_str();
+  cmd->add_flag("--sync-mapping", opts->sync_mapping,
+                "Map each keyframe before tracking the next frame (deterministic)");
+  cmd->add_option("--eval-every", opts->eval_every,
+                  "Render quality on every n-th frame (from n/2) and every keyframe (0: off)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--final-refine", opts->final_refine,
+                  "Extra mapping iterations over the keyframe window at the end")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--progress-s", opts->progress_s, "Progress line period, s (0: off)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->callback([opts, &exit_code] { exit_code = run_slam(*opts); });
+}
+
+}  // namespace splatmap::cli

@@ -1,0 +1,85 @@
+#include "service/cli/run_report.hpp"
+
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <numeric>
+
+#include "core/eval/ate.hpp"
+#include "core/eval/image_metrics.hpp"
+
+namespace splatmap::cli {
+namespace {
+
+/// PSNR of identical images is infinite; it is capped so means stay finite.
+constexpr double kMaxPsnrDb = 99.0;
+
+nlohmann::json mean_or_null(const std::vector<double>& v) {
+  if (v.empty()) return nullptr;
+  return std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+}
+
+}  // namespace
+
+nlohmann::json render_quality_json(const GaussianMap& map, const std::vector<EvalSample>& samples,
+                                   const raster::RasterConfig& raster_config) {
+  raster::Rasterizer raster(raster_config);
+  std::vector<double> psnr[3], ssim[3];  // all, keyframes, non-keyframes
+  cv::Mat render8;
+  for (const EvalSample& s : samples) {
+    raster::RenderView view;
+    view.camera = s.camera;
+    view.T_c_w = s.T_w_c.inverse();
+    const raster::RenderOutput& out = raster.forward(map, view);
+    cv::Mat render(out.height, out.width, CV_32FC3, const_cast<float*>(out.color.data()));
+    render.convertTo(render8, CV_8UC3, 255.0);
+    const Result<double> p = compute_psnr(render8, s.rgb8);
+    const Result<double> q = compute_ssim(render8, s.rgb8);
+    if (!p || !q) continue;
+    auto add = [&](int g) {
+      psnr[g].push_back(std::min(*p, kMaxPsnrDb));
+      ssim[g].push_back(*q);
+    };
+    if (s.strided) add(0);
+    if (s.keyframe) add(1);
+    if (s.strided && !s.keyframe) add(2);
+  }
+  return {{"psnr_db",
+           {{"all", mean_or_null(psnr[0])},
+            {"keyframes", mean_or_null(psnr[1])},
+            {"non_keyframes", mean_or_null(psnr[2])}}},
+          {"ssim",
+           {{"all", mean_or_null(ssim[0])},
+            {"keyframes", mean_or_null(ssim[1])},
+            {"non_keyframes", mean_or_null(ssim[2])}}},
+          {"samples",
+           {{"all", psnr[0].size()}, {"keyframes", psnr[1].size()},
+            {"non_keyframes", psnr[2].size()}}}};
+}
+
+nlohmann::json ate_json(const Trajectory& ground_truth, const Trajectory& estimate) {
+  if (ground_truth.size() < 3 || estimate.size() < 3) return nullptr;
+  const Result<AteResult> ate = compute_ate(ground_truth, estimate, AteConfig{});
+  if (!ate) return nullptr;
+  const ErrorStats& e = ate->error_m;
+  return {{"rmse_m", e.rmse}, {"mean_m", e.mean},   {"median_m", e.median},
+          {"max_m", e.max},   {"std_m", e.std},     {"count", e.count}};
+}
+
+nlohmann::json timing_json(std::vector<double> v) {
+  if (v.empty()) return nullptr;
+  std::sort(v.begin(), v.end());
+  const auto at = [&](double q) { return v[static_cast<size_t>(q * (v.size() - 1) + 0.5)]; };
+  return {{"median", at(0.5)},
+          {"mean", std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size())},
+          {"p90", at(0.9)},
+          {"max", v.back()}};
+}
+
+double peak_rss_mib() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
+}
+
+}  // namespace splatmap::cli

@@ -1,0 +1,44 @@
+#pragma once
+// Evaluation of a `splatmap run` after the fact (never inside the processing loop): render
+// quality of the final map at the estimated poses of sampled frames, trajectory error against
+// ground truth, and timing statistics, as JSON for summary.json.
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "core/geometry/camera.hpp"
+#include "core/geometry/se3.hpp"
+#include "core/map/gaussian_map.hpp"
+#include "core/raster/rasterizer.hpp"
+#include "core/trajectory/trajectory.hpp"
+
+namespace splatmap::cli {
+
+/// A frame kept for the render-quality evaluation.
+struct EvalSample {
+  cv::Mat rgb8;          ///< [H, W] CV_8UC3 observed colour at the processing resolution
+  PinholeCamera camera;  ///< processing-resolution intrinsics
+  SE3 T_w_c;             ///< estimated pose
+  bool keyframe = false;
+  bool strided = false;  ///< one of the every-n-th frames (the "all" group)
+};
+
+/// PSNR / SSIM of the map rendered at each sample's pose against its colour (whole image):
+/// {"psnr_db": {"all", "keyframes", "non_keyframes"}, "ssim": {...}, "samples": {...}}, means
+/// over the groups: "all" = the strided samples (every n-th frame, keyframes among them
+/// included), "non_keyframes" = the strided samples that are not keyframes (views the map was
+/// not optimised on), "keyframes" = every keyframe. Null where a group is empty.
+nlohmann::json render_quality_json(const GaussianMap& map, const std::vector<EvalSample>& samples,
+                                   const raster::RasterConfig& raster);
+
+/// ATE (SE(3)-aligned RMSE etc.) of `estimate` against `ground_truth`, or null.
+nlohmann::json ate_json(const Trajectory& ground_truth, const Trajectory& estimate);
+
+/// {"median", "mean", "p90", "max"} of the values (ms); null when empty.
+nlohmann::json timing_json(std::vector<double> values_ms);
+
+/// Peak resident set size of this process, MiB.
+double peak_rss_mib();
+
+}  // namespace splatmap::cli

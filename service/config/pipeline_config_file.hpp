@@ -1,0 +1,181 @@
+#pragma once
+// The pipeline's YAML configuration file: the one place that reads it (core never reads files).
+// Keys mirror PipelineConfig's members, nested like the structs:
+//   processing:
+//     width: 320
+//   tracking:
+//     budget_ms: 70.0
+//     coarse:
+//       pyramid_levels: 3
+// Keys absent from a file keep the base value (the struct defaults unless given), so a file may
+// list only what it changes. Every field is listed once, in visit_pipeline_config_fields() below;
+// parsing and printing both walk that table, and a test checks it against the structs' headers.
+
+#include <array>
+#include <concepts>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <type_traits>
+
+#include "core/common/status.hpp"
+#include "core/pipeline/slam_pipeline.hpp"
+
+namespace splatmap {
+
+/// Fields of the structs that the file does not hold, each with the reason.
+struct UnlistedConfigField {
+  std::string_view name;
+  std::string_view reason;
+};
+inline constexpr std::array<UnlistedConfigField, 1> kUnlistedConfigFields = {{
+    {"raster.num_threads", "set per side from tracking_threads and mapping_threads"},
+}};
+
+/// Calls v(dotted_name, field, doc) for every field of `c`, grouped by section (the order of
+/// the printed file). `doc` is the field's `///` comment in its struct. C is PipelineConfig or
+/// const PipelineConfig; field types: int, uint32_t, bool, float, double.
+template <class C, class Visitor>
+requires std::same_as<std::remove_const_t<C>, PipelineConfig>
+void visit_pipeline_config_fields(C& c, Visitor&& v) {
+  // ProcessingConfig, core/frame/processed_frame.hpp
+  v("processing.width", c.processing.width,
+    "processing width, px (height keeps the aspect); 0 = input size");
+  v("processing.min_depth_m", c.processing.min_depth_m, "depth below this is invalid, metres");
+  v("processing.max_depth_m", c.processing.max_depth_m, "depth beyond this is invalid, metres");
+  // TrackerConfig, core/tracking/tracker.hpp
+  v("tracking.fine_enabled", c.tracking.fine_enabled, "run the fine (render-and-compare) stage");
+  v("tracking.budget_ms", c.tracking.budget_ms,
+    "per-frame tracking budget (render+coarse+fine), ms; <= 0 = none");
+  v("tracking.model_min_alpha", c.tracking.model_min_alpha,
+    "model pixels with less rendered opacity are holes");
+  v("tracking.lost_min_inlier_ratio", c.tracking.lost_min_inlier_ratio,
+    "lost below this inlier ratio");
+  v("tracking.lost_max_rms_geo_m", c.tracking.lost_max_rms_geo_m,
+    "lost above this point-to-plane RMS, metres");
+  v("tracking.lost_max_jump_m", c.tracking.lost_max_jump_m,
+    "lost if the pose moves further from the prediction, m");
+  v("tracking.lost_max_jump_deg", c.tracking.lost_max_jump_deg,
+    "... or turns further from it, degrees");
+  v("tracking.recovery_keyframes", c.tracking.recovery_keyframes,
+    "nearest keyframes tried per lost frame (>= 1)");
+  v("tracking.recovery_max_point_distance_m", c.tracking.recovery_max_point_distance_m,
+    "association distance while recovering, m");
+  v("tracking.recovery_pyramid_levels", c.tracking.recovery_pyramid_levels,
+    "pyramid levels while recovering");
+  // CoarseTrackerConfig, core/tracking/coarse_tracker.hpp
+  v("tracking.coarse.pyramid_levels", c.tracking.coarse.pyramid_levels,
+    "levels, each half the previous size (>= 1)");
+  v("tracking.coarse.max_iterations_per_level", c.tracking.coarse.max_iterations_per_level,
+    "Gauss-Newton iterations per level (>= 1)");
+  v("tracking.coarse.geo_sigma_m", c.tracking.coarse.geo_sigma_m,
+    "geometric residual scale (residual / sigma), metres");
+  v("tracking.coarse.photo_sigma", c.tracking.coarse.photo_sigma,
+    "photometric residual scale, intensity units");
+  v("tracking.coarse.photo_weight", c.tracking.coarse.photo_weight,
+    "weight of the photometric term relative to geometric (>= 0)");
+  v("tracking.coarse.huber_k", c.tracking.coarse.huber_k, "Huber threshold on the scaled residual");
+  v("tracking.coarse.max_point_distance_m", c.tracking.coarse.max_point_distance_m,
+    "association rejected beyond this 3D distance, metres");
+  v("tracking.coarse.max_normal_depth_jump_m", c.tracking.coarse.max_normal_depth_jump_m,
+    "model normals invalid across larger depth jumps, m");
+  v("tracking.coarse.min_gradient", c.tracking.coarse.min_gradient,
+    "photometric pixels need |grad I_m| above this (per px)");
+  v("tracking.coarse.convergence_eps", c.tracking.coarse.convergence_eps,
+    "stop a level when |delta| (rad / m) is below this");
+  v("tracking.coarse.lm_lambda", c.tracking.coarse.lm_lambda,
+    "Levenberg damping added to the diagonal, relative");
+  // FineTrackerConfig, core/tracking/fine_tracker.hpp
+  v("tracking.fine.half_res_iterations", c.tracking.fine.half_res_iterations,
+    "iterations at half resolution, all Gaussians (>= 0)");
+  v("tracking.fine.max_iterations", c.tracking.fine.max_iterations,
+    "iterations at full resolution, reliable Gaussians (>= 0)");
+  v("tracking.fine.lr_translation_m", c.tracking.fine.lr_translation_m,
+    "Adam step for rho, metres (GS-SLAM lr_t)");
+  v("tracking.fine.lr_rotation_rad", c.tracking.fine.lr_rotation_rad,
+    "Adam step for phi, radians (GS-SLAM lr_q)");
+  v("tracking.fine.color_weight", c.tracking.fine.color_weight,
+    "photometric weight; depth gets 1 - this (GS-SLAM 0.8)");
+  v("tracking.fine.outlier_median_factor", c.tracking.fine.outlier_median_factor,
+    "ignore pixels with loss above this x median");
+  v("tracking.fine.reliable_depth_eps_m", c.tracking.fine.reliable_depth_eps_m,
+    "reliable Gaussian: |z - D_obs| below this, metres");
+  v("tracking.fine.min_alpha", c.tracking.fine.min_alpha,
+    "pixels with rendered opacity below this are ignored");
+  v("tracking.fine.pixel_stride", c.tracking.fine.pixel_stride,
+    "render every n-th pixel in x and y (>= 1)");
+  // KeyframeConfig, core/pipeline/keyframe_selector.hpp
+  v("keyframes.max_translation_m", c.keyframes.max_translation_m,
+    "new keyframe after this much motion, metres");
+  v("keyframes.max_rotation_deg", c.keyframes.max_rotation_deg,
+    "... or this much rotation, degrees");
+  v("keyframes.min_overlap", c.keyframes.min_overlap,
+    "... or when the inlier ratio drops below this, [0, 1]");
+  v("keyframes.max_interval", c.keyframes.max_interval, "... or after this many frames (>= 1)");
+  // MapperConfig, core/mapping/mapper.hpp
+  v("mapping.window_size", c.mapping.window_size, "keyframes in the sliding window (>= 1)");
+  v("mapping.max_iterations", c.mapping.max_iterations,
+    "optimisation iterations per keyframe (>= 0)");
+  v("mapping.budget_ms", c.mapping.budget_ms, "time budget per keyframe, ms; <= 0 = no limit");
+  v("mapping.pixel_stride", c.mapping.pixel_stride,
+    "optimise on every n-th pixel in x and y (>= 1)");
+  v("mapping.color_weight", c.mapping.color_weight, "L1 colour loss weight (GS-SLAM 0.8)");
+  v("mapping.depth_weight", c.mapping.depth_weight,
+    "L1 depth loss weight (GS-SLAM 0.3), per metre");
+  v("mapping.isotropy_weight", c.mapping.isotropy_weight,
+    "weight of mean |s - mean(s)| over scales, per metre");
+  v("mapping.lr_means_m", c.mapping.lr_means_m, "means, metres");
+  v("mapping.lr_log_scales", c.mapping.lr_log_scales, "log-scales");
+  v("mapping.lr_quats", c.mapping.lr_quats, "quaternion components");
+  v("mapping.lr_opacity_logits", c.mapping.lr_opacity_logits, "opacity logits");
+  v("mapping.lr_sh_dc", c.mapping.lr_sh_dc, "SH DC coefficients");
+  v("mapping.seed_pixel_stride", c.mapping.seed_pixel_stride,
+    "expansion samples every n-th pixel (>= 1)");
+  v("mapping.seed_scale_factor", c.mapping.seed_scale_factor,
+    "new Gaussian std-dev as a fraction of the seeding grid spacing on the surface "
+    "(seed_pixel_stride px)");
+  v("mapping.seed_opacity", c.mapping.seed_opacity, "opacity of new Gaussians, (0, 1)");
+  v("mapping.expand_min_alpha", c.mapping.expand_min_alpha, "render opacity below this = hole");
+  v("mapping.expand_depth_error_m", c.mapping.expand_depth_error_m,
+    "observed surface in front of the render by more = new");
+  v("mapping.expand_color_error", c.mapping.expand_color_error,
+    "mean |colour error| above this (with depth agreeing within expand_depth_error_m) also "
+    "seeds");
+  v("mapping.prune_min_opacity", c.mapping.prune_min_opacity,
+    "Gaussians more transparent than this are removed");
+  v("mapping.prune_max_scale_m", c.mapping.prune_max_scale_m,
+    "Gaussians with a std-dev larger than this are removed");
+  v("mapping.prune_free_space_m", c.mapping.prune_free_space_m,
+    "floater: centre this far in front of observed depth");
+  v("mapping.prune_free_space_votes", c.mapping.prune_free_space_votes,
+    "... in at least this many window keyframes (>= 1)");
+  v("mapping.seed", c.mapping.seed, "random keyframe choice (deterministic)");
+  // raster::RasterConfig, core/raster/rasterizer.hpp (num_threads: see kUnlistedConfigFields)
+  v("raster.near_m", c.raster.near_m, "Gaussians with camera z below this are culled, metres");
+  v("raster.low_pass_px2", c.raster.low_pass_px2,
+    "EWA low-pass: added to the 2D covariance diagonal, px^2");
+  v("raster.alpha_min", c.raster.alpha_min, "contributions with smaller alpha are skipped");
+  v("raster.alpha_max", c.raster.alpha_max, "alpha is clamped to at most this");
+  v("raster.transmittance_min", c.raster.transmittance_min,
+    "stop compositing a pixel below this transmittance");
+  // PipelineConfig, core/pipeline/slam_pipeline.hpp
+  v("tracking_threads", c.tracking_threads, "rasterizer threads of the tracking side (>= 1)");
+  v("mapping_threads", c.mapping_threads, "rasterizer threads of the mapping side (>= 1)");
+}
+
+/// Parses YAML text over `base`: keys present replace base's values, absent ones keep them.
+/// Errors (kParseError): YAML syntax (with line and column), "unknown key tracking.coarse.foo",
+/// "duplicate key ...", "tracking.budget_ms: expected a number, got 'fast'". The result is then
+/// validated and PipelineConfig::validate()'s error (kInvalidArgument) is returned as is.
+Result<PipelineConfig> parse_pipeline_config(const std::string& yaml_text,
+                                             PipelineConfig base = {});
+
+/// Reads and parses a file over the defaults; every error names the path.
+Result<PipelineConfig> load_pipeline_config_file(const std::filesystem::path& path);
+
+/// YAML text of every field with its value and doc comment, nested as the parser expects;
+/// parse_pipeline_config(format_pipeline_config(c)) gives c back exactly.
+std::string format_pipeline_config(const PipelineConfig& config);
+
+}  // namespace splatmap

@@ -1,0 +1,10 @@
+# The pipeline on the synthetic scene (sync mode, deterministic), the service runner's threads,
+# and `splatmap run` end to end.
+splatmap_add_test(NAME splatmap_test_pipeline LABEL integration
+  SOURCES test_pipeline.cpp test_keyframe_selector.cpp
+  LIBS splatmap_core splatmap_drivers splatmap_io)
+splatmap_add_test(NAME splatmap_test_runner LABEL integration
+  SOURCES test_bounded_queue.cpp test_slam_runner.cpp test_run_cli.cpp
+  LIBS splatmap_runtime splatmap_io nlohmann_json::nlohmann_json)
+target_compile_definitions(splatmap_test_runner PRIVATE SPLATMAP_CLI="$<TARGET_FILE:splatmap>")
+add_dependencies(splatmap_test_runner splatmap)

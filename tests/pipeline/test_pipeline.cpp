@@ -1,0 +1,114 @@
+// The whole pipeline on the synthetic room (process(): tracking and mapping in turn).
+
+#include <gtest/gtest.h>
+
+#include "core/eval/ate.hpp"
+#include "core/pipeline/slam_pipeline.hpp"
+#include "drivers/synthetic/synthetic_source.hpp"
+#include "tests/pipeline/pipeline_fixture.hpp"
+
+namespace splatmap {
+namespace {
+
+SyntheticSource make_source(int frames) {
+  SyntheticConfig c;
+  c.num_frames = frames;
+  return SyntheticSource(c);
+}
+
+TEST(Pipeline, ShortSyntheticSequenceStaysUnderAteBound) {
+  SyntheticSource source = make_source(45);
+  SlamPipeline pipeline(test::fast_pipeline_config());
+  Trajectory gt, est;
+  RgbdFrame frame;
+  int keyframes = 0;
+  while (source.next(frame).status == ReadStatus::kFrame) {
+    const FrameResult r = pipeline.process(frame);
+    ASSERT_NE(r.state, TrackingState::kLost) << "frame " << r.index;
+    keyframes += r.is_keyframe ? 1 : 0;
+    gt.push_back({frame.t_s, *frame.T_w_c_gt});
+    est.push_back({r.t_s, r.T_w_c});
+  }
+  const Result<AteResult> ate = compute_ate(gt, est, AteConfig{});
+  ASSERT_TRUE(ate) << ate.error().to_string();
+  // 45 frames = 1.5 s of hand-held motion, processed at 160x120.
+  EXPECT_LT(ate->error_m.rmse, 0.01) << "ATE RMSE " << ate->error_m.rmse << " m";
+  EXPECT_GE(keyframes, 45 / test::fast_pipeline_config().keyframes.max_interval);
+  EXPECT_GT(pipeline.map_snapshot()->size(), 1000u);
+}
+
+TEST(Pipeline, FirstFrameInitialisesAtIdentity) {
+  SyntheticSource source = make_source(2);
+  SlamPipeline pipeline(test::fast_pipeline_config());
+  RgbdFrame frame;
+  ASSERT_EQ(source.next(frame).status, ReadStatus::kFrame);
+  EXPECT_EQ(pipeline.map_snapshot(), nullptr);
+  const FrameResult r = pipeline.process(frame);
+  EXPECT_EQ(r.state, TrackingState::kInitializing);
+  EXPECT_TRUE(r.is_keyframe);
+  EXPECT_LT(r.T_w_c.log().norm(), 1e-12);
+  ASSERT_NE(pipeline.map_snapshot(), nullptr);
+  EXPECT_GT(pipeline.map_snapshot()->size(), 0u);
+}
+
+// Frames swapped for unrelated ones (the opposite side of the room, never mapped) are detected
+// as lost, the map is not updated meanwhile, and tracking recovers when the real frames return.
+TEST(Pipeline, SwappedFramesAreLostThenRecovered) {
+  SyntheticSource source = make_source(40);
+  SlamPipeline pipeline(test::fast_pipeline_config());
+  RgbdFrame frame;
+  SE3 T_gt0;
+  for (int i = 0; i < 15; ++i) {
+    ASSERT_EQ(source.next(frame).status, ReadStatus::kFrame);
+    if (i == 0) T_gt0 = *frame.T_w_c_gt;
+    ASSERT_NE(pipeline.process(frame).state, TrackingState::kLost) << "frame " << i;
+  }
+  const size_t map_before = pipeline.map_snapshot()->size();
+  // Unrelated: the camera turned 180 degrees about the room's vertical axis, 1 m away.
+  Vector6d xi = Vector6d::Zero();
+  xi(4) = 3.14159;  // rotation about camera y (down): looking backwards
+  const SE3 T_w_away = SyntheticSource::pose_at(0.5) * SE3::exp(xi);
+  int lost = 0;
+  for (int i = 0; i < 3; ++i) {
+    source.render(T_w_away, frame.t_s + 0.033 * (i + 1), frame);
+    frame.index += 1;
+    const FrameResult r = pipeline.process(frame);
+    lost += r.state == TrackingState::kLost ? 1 : 0;
+    EXPECT_FALSE(r.is_keyframe);
+  }
+  EXPECT_EQ(lost, 3);
+  EXPECT_EQ(pipeline.map_snapshot()->size(), map_before) << "map changed while lost";
+  // The real stream continues (a few frames later).
+  bool recovered = false;
+  for (int i = 0; i < 10 && !recovered; ++i) {
+    ASSERT_EQ(source.next(frame).status, ReadStatus::kFrame);
+    const FrameResult r = pipeline.process(frame);
+    if (r.state == TrackingState::kRecovered) {
+      recovered = true;
+      // The estimate's world frame is the first camera's.
+      const SE3 err = (T_gt0.inverse() * *frame.T_w_c_gt).inverse() * r.T_w_c;
+      EXPECT_LT(err.translation().norm(), 0.02);
+    }
+  }
+  EXPECT_TRUE(recovered);
+}
+
+TEST(Pipeline, ConfigValidationNamesFields) {
+  PipelineConfig c;
+  c.tracking_threads = 0;
+  ASSERT_TRUE(c.validate());
+  EXPECT_NE(c.validate()->detail.find("tracking_threads"), std::string::npos);
+  c = PipelineConfig{};
+  c.keyframes.max_interval = 0;
+  EXPECT_NE(c.validate()->detail.find("keyframes.max_interval"), std::string::npos);
+  c = PipelineConfig{};
+  c.tracking.lost_min_inlier_ratio = 1.5;
+  EXPECT_NE(c.validate()->detail.find("tracking.lost_min_inlier_ratio"), std::string::npos);
+  c = PipelineConfig{};
+  c.processing.max_depth_m = 0.0;
+  EXPECT_NE(c.validate()->detail.find("processing.max_depth_m"), std::string::npos);
+  EXPECT_FALSE(PipelineConfig{}.validate());
+}
+
+}  // namespace
+}  // namespace splatmap

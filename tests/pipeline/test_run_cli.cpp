@@ -1,0 +1,70 @@
+// `splatmap run` end to end on the synthetic scene: outputs exist, parse and agree.
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "service/io/file_io.hpp"
+#include "service/io/map_file.hpp"
+#include "tests/support/cli_runner.hpp"
+
+namespace splatmap {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("splatmap_test_run_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+TEST(RunCli, SyntheticWritesTrajectoryMapAndSummary) {
+  const fs::path out = fresh_dir("synthetic");
+  ASSERT_FALSE(write_file_atomic(out / "fast.yaml",
+                                 "processing:\n  width: 160\nmapping:\n  max_iterations: 8\n"));
+  const auto r = test::run_cli("run --source synthetic --frames 30 --sync-mapping --config '" +
+                                   (out / "fast.yaml").string() + "' --out '" + out.string() + "'",
+                               true);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  auto traj = read_tum_trajectory_file(out / "trajectory.txt");
+  ASSERT_TRUE(traj) << traj.error().to_string();
+  EXPECT_EQ(traj->size(), 30u);
+  auto gt = read_tum_trajectory_file(out / "groundtruth.txt");
+  ASSERT_TRUE(gt);
+  EXPECT_EQ(gt->size(), 30u);
+  auto map = read_ply_file(out / "map.ply");
+  ASSERT_TRUE(map) << map.error().to_string();
+  auto text = read_file_text(out / "summary.json");
+  ASSERT_TRUE(text);
+  const nlohmann::json s = nlohmann::json::parse(*text);
+  EXPECT_EQ(s.at("frames"), 30);
+  EXPECT_EQ(s.at("map_size"), map->size());
+  EXPECT_EQ(s.at("processing").at("width"), 160);
+  EXPECT_LT(s.at("ate").at("rmse_m").get<double>(), 0.02);
+  EXPECT_GT(s.at("psnr_db").at("all").get<double>(), 20.0);
+  EXPECT_EQ(s.at("eval_samples").at("all"), 6);  // frames 2, 7, ..., 27
+  EXPECT_EQ(s.at("eval_samples").at("keyframes"), s.at("keyframes"));
+  EXPECT_GT(s.at("fps").get<double>(), 0.0);
+  EXPECT_GT(s.at("peak_rss_mb").get<double>(), 10.0);
+  EXPECT_FALSE(s.at("timings_ms").at("track").is_null());
+  fs::remove_all(out);
+}
+
+TEST(RunCli, BadConfigValueIsRejectedNamingTheField) {
+  const fs::path out = fresh_dir("badconfig");
+  ASSERT_FALSE(write_file_atomic(out / "bad.yaml", "keyframes:\n  max_interval: 0\n"));
+  const auto r = test::run_cli(
+      "run --source synthetic --frames 3 --config '" + (out / "bad.yaml").string() + "' --out '" +
+          out.string() + "'",
+      true);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("keyframes.max_interval"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out / "summary.json"));
+  fs::remove_all(out);
+}
+
+}  // namespace
+}  // namespace splatmap

@@ -1,0 +1,120 @@
+// The service's threads around the pipeline: async mapping, frame dropping for live sources,
+// the stop flag and skipped frames.
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <thread>
+
+#include "drivers/synthetic/synthetic_source.hpp"
+#include "service/runtime/slam_runner.hpp"
+#include "tests/pipeline/pipeline_fixture.hpp"
+
+namespace splatmap {
+namespace {
+
+SyntheticSource make_source(int frames) {
+  SyntheticConfig c;
+  c.num_frames = frames;
+  return SyntheticSource(c);
+}
+
+/// Test stand-in for a flaky driver: every third frame of a synthetic stream is reported bad.
+class FlakySource : public FrameSource {
+ public:
+  explicit FlakySource(int frames) : inner_(make_source(frames)) {}
+  ReadResult next(RgbdFrame& frame) override {
+    const ReadResult r = inner_.next(frame);
+    if (r.status == ReadStatus::kFrame && ++n_ % 3 == 0) {
+      return ReadResult::skipped(Error{ErrorCode::kCorruptImage, "test: bad frame"});
+    }
+    return r;
+  }
+  const SourceInfo& info() const override { return inner_.info(); }
+
+ private:
+  SyntheticSource inner_;
+  int n_ = 0;
+};
+
+TEST(SlamRunner, AsyncMappingTracksEveryFrameAndMapsKeyframes) {
+  SyntheticSource source = make_source(30);
+  PipelineConfig config = test::fast_pipeline_config();
+  config.tracking_threads = 1;
+  config.mapping_threads = 1;
+  SlamPipeline pipeline(config);
+  RunnerConfig rc;
+  rc.async_mapping = true;
+  SlamRunner runner(pipeline, source, rc);
+  std::atomic<bool> stop{false};
+  int lost = 0;
+  std::atomic<int> mapped{0};
+  const RunnerStats s = runner.run(
+      stop, [&](const FrameResult& r, const ProcessedFrame&) {
+        lost += r.state == TrackingState::kLost ? 1 : 0;
+      },
+      [&](const MappingResult&) { ++mapped; });
+  EXPECT_EQ(s.frames_read, 30);
+  EXPECT_EQ(s.frames_tracked, 30);
+  EXPECT_EQ(s.frames_dropped, 0);
+  EXPECT_EQ(lost, 0);
+  EXPECT_EQ(s.lost_frames, 0);
+  EXPECT_GE(s.keyframes, 30 / config.keyframes.max_interval);
+  EXPECT_EQ(s.keyframes_mapped + s.keyframes_dropped, s.keyframes);
+  EXPECT_EQ(mapped.load(), s.keyframes_mapped);
+  EXPECT_FALSE(s.stopped);
+}
+
+TEST(SlamRunner, LiveSourceDropsFramesWhenTrackingFallsBehind) {
+  SyntheticSource source = make_source(40);
+  SlamPipeline pipeline(test::fast_pipeline_config());
+  RunnerConfig rc;
+  rc.drop_frames = true;
+  rc.frame_queue = 1;
+  SlamRunner runner(pipeline, source, rc);
+  std::atomic<bool> stop{false};
+  const RunnerStats s = runner.run(stop, [](const FrameResult&, const ProcessedFrame&) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(30));  // a slow consumer
+  });
+  EXPECT_EQ(s.frames_read, 40);
+  EXPECT_GT(s.frames_dropped, 0);
+  EXPECT_EQ(s.frames_tracked + s.frames_dropped, s.frames_read);
+}
+
+TEST(SlamRunner, StopFlagAndSkippedFrames) {
+  FlakySource source(60);
+  SlamPipeline pipeline(test::fast_pipeline_config());
+  SlamRunner runner(pipeline, source, RunnerConfig{});
+  std::atomic<bool> stop{false};
+  int skips = 0;
+  const RunnerStats s = runner.run(
+      stop,
+      [&](const FrameResult&, const ProcessedFrame&) {
+        if (pipeline.map_snapshot() && pipeline.map_snapshot()->size() > 0) stop = true;
+      },
+      {}, [&](int64_t, const Error& e) {
+        ++skips;
+        EXPECT_EQ(e.code, ErrorCode::kCorruptImage);
+      });
+  EXPECT_TRUE(s.stopped);
+  EXPECT_LT(s.frames_tracked, 10);
+  EXPECT_EQ(s.frames_skipped, skips);
+}
+
+TEST(SlamRunner, MaxFramesAndSkipsAreCounted) {
+  FlakySource source(30);
+  SlamPipeline pipeline(test::fast_pipeline_config());
+  RunnerConfig rc;
+  rc.max_frames = 12;
+  SlamRunner runner(pipeline, source, rc);
+  std::atomic<bool> stop{false};
+  const RunnerStats s = runner.run(stop, {});
+  EXPECT_EQ(s.frames_read, 12);
+  EXPECT_EQ(s.frames_tracked, 12);
+  EXPECT_EQ(s.frames_skipped, 5);  // every third of the 17 frames read to deliver 12
+  EXPECT_EQ(s.lost_frames, 0);
+}
+
+}  // namespace
+}  // namespace splatmap
