@@ -62,7 +62,7 @@ Mapper::Mapper(const MapperConfig& config, const raster::RasterConfig& raster)
 
 Mapper::~Mapper() = default;
 
-MappingResult Mapper::add_keyframe(Keyframe keyframe) {
+MappingResult Mapper::add_keyframe(Keyframe keyframe, const std::function<void()>& on_expanded) {
   const Clock::time_point t0 = Clock::now();
   const ProcessedFrame& f = keyframe.frame;
   SPLATMAP_CHECK(f.rgb.type() == CV_32FC3 && f.depth_m.type() == CV_32FC1 &&
@@ -76,6 +76,7 @@ MappingResult Mapper::add_keyframe(Keyframe keyframe) {
 
   MappingResult result;
   result.added = expand(kf);
+  if (on_expanded) on_expanded();
   adam_->pixel_phase = 0;  // the first iteration and the final evaluation see the same pixels
   result.iterations = iterate(config_.max_iterations, config_.budget_ms, ms_since(t0),
                               adam_->forward_ms, true, &result.loss_first);
@@ -106,6 +107,7 @@ int Mapper::iterate(int iterations, double budget_ms, double elapsed_ms, double 
   int done = 0;
   double spent_ms = 0.0;  // time of the iterations of this call
   for (; done < iterations; ++done) {
+    if (interrupt_ != nullptr && interrupt_->load(std::memory_order_relaxed)) break;
     if (budget_ms > 0.0) {
       const double now_ms = elapsed_ms + ms_since(t0);
       const double estimate_ms = done > 0 ? spent_ms / done : adam_->mean_iteration_ms;

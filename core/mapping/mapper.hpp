@@ -19,8 +19,10 @@
 // Compaction hook: compact(keep) removes Gaussians and remaps the optimiser state with them;
 // later stages (MASC merging) call it with their own keep mask.
 
+#include <atomic>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <random>
 #include <vector>
@@ -50,7 +52,7 @@ struct MapperConfig {
   double lr_sh_dc = 3e-2;           ///< SH DC coefficients
   // Expansion.
   int seed_pixel_stride = 2;           ///< expansion samples every n-th pixel (>= 1)
-  double seed_scale_factor = 0.5;      ///< new Gaussian std-dev as a fraction of the seeding
+  double seed_scale_factor = 0.15;     ///< new Gaussian std-dev as a fraction of the seeding
                                        ///< grid spacing on the surface (seed_pixel_stride px)
   double seed_opacity = 0.9;           ///< opacity of new Gaussians, (0, 1)
   double expand_min_alpha = 0.5;       ///< render opacity below this = hole
@@ -84,12 +86,17 @@ class Mapper {
   Mapper(const MapperConfig& config, const raster::RasterConfig& raster);  // configs validate
   ~Mapper();
 
-  /// Steps 1-4 above for a new keyframe. Returns what was done.
-  MappingResult add_keyframe(Keyframe keyframe);
+  /// Steps 1-4 above for a new keyframe. Returns what was done. `on_expanded`, if set, is
+  /// called right after step 2 (e.g. to hand the grown map to tracking before optimising).
+  MappingResult add_keyframe(Keyframe keyframe, const std::function<void()>& on_expanded = {});
 
   /// Extra optimisation iterations over the window (e.g. when idle, or a final refinement).
   /// Returns the number run.
   int refine(int iterations, double budget_ms);
+
+  /// Optimisation loops stop early while *flag is true (e.g. a more urgent keyframe waits).
+  /// The flag must outlive the mapper; null = never interrupted.
+  void set_interrupt_flag(const std::atomic<bool>* flag) { interrupt_ = flag; }
 
   /// Compaction hook: keeps Gaussians with keep[i] != 0, remapping the optimiser state.
   void compact(const std::vector<uint8_t>& keep);  // keep: [N]
@@ -120,6 +127,7 @@ class Mapper {
   std::unique_ptr<Optimizer> adam_;
   std::deque<Keyframe> window_;
   std::mt19937 rng_;
+  const std::atomic<bool>* interrupt_ = nullptr;
 };
 
 }  // namespace splatmap

@@ -41,6 +41,7 @@ SlamPipeline::SlamPipeline(const PipelineConfig& config)
       selector_(config.keyframes),
       mapper_(config.mapping, with_threads(config.raster, config.mapping_threads)) {
   SPLATMAP_CHECK(!config.validate(), "SlamPipeline: invalid config");
+  mapper_.set_interrupt_flag(&keyframe_waiting_);
 }
 
 SlamPipeline::~SlamPipeline() = default;
@@ -79,7 +80,12 @@ FrameResult SlamPipeline::track(const RgbdFrame& frame) {
     out.map_version = map_version_;
   }
   // While lost the map is not updated: no keyframes.
-  if (tracked.state != TrackingState::kLost && selector_.select(out.T_w_c, out.quality)) {
+  const bool mapping_idle = keyframes_mapped_.load() == next_keyframe_id_;
+  const bool urgent = out.quality.inlier_ratio < config_.keyframes.min_overlap &&
+                      keyframes_started_.load() == next_keyframe_id_;
+  if (tracked.state != TrackingState::kLost && (mapping_idle || urgent) &&
+      selector_.select(out.T_w_c, out.quality)) {
+    if (!mapping_idle) keyframe_waiting_.store(true);
     keyframe_poses_.push_back(out.T_w_c);
     pending_ = Keyframe{next_keyframe_id_++, frame_.clone(), out.T_w_c};
     out.is_keyframe = true;
@@ -95,8 +101,13 @@ std::optional<Keyframe> SlamPipeline::take_keyframe() {
 }
 
 MappingResult SlamPipeline::map(Keyframe keyframe) {
-  MappingResult result = mapper_.add_keyframe(std::move(keyframe));
+  const int64_t id = keyframe.id;
+  keyframes_started_.store(id + 1);
+  keyframe_waiting_.store(false);
+  // Tracking gets the new geometry as soon as it exists, then the optimised map.
+  MappingResult result = mapper_.add_keyframe(std::move(keyframe), [this] { publish_map(); });
   publish_map();
+  keyframes_mapped_.store(id + 1);  // the id, not a count: a dropped keyframe cannot stall this
   return result;
 }
 

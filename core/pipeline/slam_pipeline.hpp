@@ -7,6 +7,7 @@
 // the latest published map, so mapping never blocks it. process() runs both in turn
 // (deterministic: used by tests and by offline runs that ask for it).
 
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -65,6 +66,11 @@ class SlamPipeline {
 
   /// Tracking side. Until the first keyframe has been mapped, frames initialise (the first one
   /// is the keyframe at the identity pose; later ones wait and are reported as initializing).
+  /// While the previous keyframe is still being mapped, a new one is selected only when the map
+  /// covers too little of the frame (inlier ratio below keyframes.min_overlap); it then cuts
+  /// the running optimisation short, so new geometry reaches tracking first. At most one
+  /// keyframe ever waits, so a mapping thread that falls behind spaces keyframes out instead of
+  /// queueing stale ones.
   FrameResult track(const RgbdFrame& frame);
   /// The keyframe chosen by the last track(), moved out; empty if it chose none.
   std::optional<Keyframe> take_keyframe();
@@ -98,6 +104,9 @@ class SlamPipeline {
   std::optional<Keyframe> pending_;
   int64_t next_keyframe_id_ = 0;
   bool initialised_ = false;
+  std::atomic<int64_t> keyframes_started_{0};  // last keyframe id map() began + 1
+  std::atomic<int64_t> keyframes_mapped_{0};   // last keyframe id map() finished + 1
+  std::atomic<bool> keyframe_waiting_{false};  // interrupts the mapper's optimisation
   // Mapping side.
   Mapper mapper_;
   // Shared: the published map.

@@ -27,8 +27,8 @@ struct CoarseTrackerConfig {
   int max_iterations_per_level = 8;  ///< Gauss-Newton iterations per level (>= 1)
   double geo_sigma_m = 0.01;         ///< geometric residual scale (residual / sigma), metres
   double photo_sigma = 0.05;         ///< photometric residual scale, intensity units
-  double photo_weight = 1.0;         ///< weight of the photometric term relative to geometric (>= 0)
-  double huber_k = 2.0;              ///< Huber threshold on the scaled residual
+  double photo_weight = 0.5;         ///< weight of the photometric term relative to geometric (>= 0)
+  double huber_k = 1.0;              ///< Huber threshold on the scaled residual
   double max_point_distance_m = 0.08;  ///< association rejected beyond this 3D distance, metres
   double max_normal_depth_jump_m = 0.05;  ///< model normals invalid across larger depth jumps, m
   double min_gradient = 0.0;         ///< photometric pixels need |grad I_m| above this (per px)

@@ -41,7 +41,9 @@ struct TrackingQuality {
 struct TrackerConfig {
   CoarseTrackerConfig coarse;
   FineTrackerConfig fine;
-  bool fine_enabled = true;         ///< run the fine (render-and-compare) stage
+  // Off by default: on this pipeline's maps it did not lower ATE and halved the frame rate
+  // (measurements in README, Benchmarks).
+  bool fine_enabled = false;        ///< run the fine (render-and-compare) stage
   double budget_ms = 70.0;          ///< per-frame tracking budget (render+coarse+fine), ms; <= 0 = none
   double model_min_alpha = 0.5;     ///< model pixels with less rendered opacity are holes
   double lost_min_inlier_ratio = 0.3;  ///< lost below this inlier ratio

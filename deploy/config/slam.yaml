@@ -8,7 +8,7 @@ processing:
   max_depth_m: 5.0                     # depth beyond this is invalid, metres
 
 tracking:
-  fine_enabled: true                   # run the fine (render-and-compare) stage
+  fine_enabled: false                  # run the fine (render-and-compare) stage
   budget_ms: 70.0                      # per-frame tracking budget (render+coarse+fine), ms; <= 0 = none
   model_min_alpha: 0.5                 # model pixels with less rendered opacity are holes
   lost_min_inlier_ratio: 0.3           # lost below this inlier ratio
@@ -23,12 +23,12 @@ tracking:
     max_iterations_per_level: 8        # Gauss-Newton iterations per level (>= 1)
     geo_sigma_m: 0.01                  # geometric residual scale (residual / sigma), metres
     photo_sigma: 0.05                  # photometric residual scale, intensity units
-    photo_weight: 1.0                  # weight of the photometric term relative to geometric (>= 0)
-    huber_k: 2.0                       # Huber threshold on the scaled residual
+    photo_weight: 0.5                  # weight of the photometric term relative to geometric (>= 0)
+    huber_k: 1.0                       # Huber threshold on the scaled residual
     max_point_distance_m: 0.08         # association rejected beyond this 3D distance, metres
     max_normal_depth_jump_m: 0.05      # model normals invalid across larger depth jumps, m
     min_gradient: 0.0                  # photometric pixels need |grad I_m| above this (per px)
-    convergence_eps: 1.0e-5            # stop a level when |delta| (rad / m) is below this
+    convergence_eps: 1.0e-4            # stop a level when |delta| (rad / m) is below this
     lm_lambda: 1.0e-4                  # Levenberg damping added to the diagonal, relative
   fine:
     half_res_iterations: 3             # iterations at half resolution, all Gaussians (>= 0)
@@ -54,14 +54,14 @@ mapping:
   pixel_stride: 1                      # optimise on every n-th pixel in x and y (>= 1)
   color_weight: 0.8                    # L1 colour loss weight (GS-SLAM 0.8)
   depth_weight: 0.3                    # L1 depth loss weight (GS-SLAM 0.3), per metre
-  isotropy_weight: 10.0                # weight of mean |s - mean(s)| over scales, per metre
-  lr_means_m: 2.0e-4                   # means, metres
-  lr_log_scales: 0.005                 # log-scales
+  isotropy_weight: 1.0                 # weight of L_iso (mapping_loss.hpp: mean over visible Gaussians of 1/3 sum_k |s_k - mean(s)|, s in metres)
+  lr_means_m: 5.0e-4                   # means, metres
+  lr_log_scales: 0.03                  # log-scales
   lr_quats: 0.001                      # quaternion components
   lr_opacity_logits: 0.05              # opacity logits
-  lr_sh_dc: 0.005                      # SH DC coefficients
+  lr_sh_dc: 0.03                       # SH DC coefficients
   seed_pixel_stride: 2                 # expansion samples every n-th pixel (>= 1)
-  seed_scale_factor: 0.5               # new Gaussian std-dev as a fraction of the seeding grid spacing on the surface (seed_pixel_stride px)
+  seed_scale_factor: 0.15              # new Gaussian std-dev as a fraction of the seeding grid spacing on the surface (seed_pixel_stride px)
   seed_opacity: 0.9                    # opacity of new Gaussians, (0, 1)
   expand_min_alpha: 0.5                # render opacity below this = hole
   expand_depth_error_m: 0.05           # observed surface in front of the render by more = new

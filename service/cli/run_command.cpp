@@ -1,6 +1,7 @@
 // `splatmap run`: the SLAM pipeline over any source, offline or paced. Writes DIR/trajectory.txt
 // (TUM format, estimated camera-to-world poses), DIR/map.ply (3DGS PLY), DIR/groundtruth.txt
-// (when the source has it) and DIR/summary.json (ATE, render quality of the final map at the
+// (when the source has it), DIR/frames.csv (one line per frame: state, tracking quality, map
+// size, time) and DIR/summary.json (ATE, render quality of the final map at the
 // estimated poses of every n-th frame with and without keyframes, frames/s, per-stage times,
 // map size, peak RSS). SIGINT/SIGTERM stop the run and still write everything.
 
@@ -12,6 +13,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "core/eval/image_metrics.hpp"
 #include "core/pipeline/slam_pipeline.hpp"
 #include "drivers/source_factory.hpp"
 #include "service/cli/commands.hpp"
@@ -46,7 +48,8 @@ struct RunLog {
   std::vector<EvalSample> samples;
   std::vector<double> track_ms, prepare_ms, render_ms, coarse_ms, fine_ms, map_ms;
   std::vector<double> map_iterations;
-  std::vector<int64_t> sample_keyframe_ids;
+  std::string frames_csv = "index,t_s,state,keyframe,inlier_ratio,rms_geo_m,rms_photo,"
+                           "coarse_iterations,fine_iterations,map_size,track_ms\n";
   int64_t last_map_size = 0;
   int64_t keyframes = 0;
 };
@@ -79,13 +82,19 @@ SlamRunner::ResultCallback make_result_callback(const RunOptions& o, RunLog& log
     log.coarse_ms.push_back(r.timings.coarse_ms);
     log.fine_ms.push_back(r.timings.fine_ms);
     log.last_map_size = r.map_size;
+    log.frames_csv += fmt::format("{},{:.6f},{},{},{:.4f},{:.5f},{:.4f},{},{},{},{:.2f}\n", r.index,
+                                  r.t_s, tracking_state_name(r.state), r.is_keyframe ? 1 : 0,
+                                  r.quality.inlier_ratio, r.quality.rms_geo_m, r.quality.rms_photo,
+                                  r.quality.coarse_iterations, r.quality.fine_iterations,
+                                  r.map_size, r.timings.track_ms);
     if (r.is_keyframe) ++log.keyframes;
     if (r.state == TrackingState::kLost) spdlog::debug("frame {} lost", r.index);
     if (r.state == TrackingState::kRecovered) spdlog::info("frame {}: tracking recovered", r.index);
     // Strided samples sit between the keyframes of a max_interval = eval_every cadence.
     const bool strided = o.eval_every > 0 && r.index % o.eval_every == o.eval_every / 2;
     if (o.eval_every > 0 && (strided || r.is_keyframe) && r.state != TrackingState::kLost) {
-      EvalSample s{cv::Mat(), f.camera, r.T_w_c, r.is_keyframe, strided};
+      EvalSample s{cv::Mat(), valid_depth_mask(f.depth_m), f.camera, r.T_w_c, r.is_keyframe,
+                   strided};
       f.rgb.convertTo(s.rgb8, CV_8UC3, 255.0);
       log.samples.push_back(std::move(s));
     }
@@ -111,6 +120,7 @@ Status write_outputs(const RunOptions& o, const RunLog& log, const GaussianMap& 
     }
   }
   if (auto e = write_ply_file(o.out_dir / "map.ply", map)) return e;
+  if (auto e = write_file_atomic(o.out_dir / "frames.csv", log.frames_csv)) return e;
   return write_file_atomic(o.out_dir / "summary.json", summary.dump(2) + "\n");
 }
 
@@ -193,6 +203,8 @@ int run_slam(const RunOptions& o) {
   const nlohmann::json quality = render_quality_json(final_map, log.samples, config->raster);
   summary["psnr_db"] = quality["psnr_db"];
   summary["ssim"] = quality["ssim"];
+  summary["psnr_db_valid_depth"] = quality["psnr_db_valid_depth"];
+  summary["ssim_valid_depth"] = quality["ssim_valid_depth"];
   summary["eval_samples"] = quality["samples"];
   if (auto e = write_outputs(o, log, final_map, summary)) {
     spdlog::error("{}", e->to_string());

@@ -25,6 +25,7 @@ nlohmann::json render_quality_json(const GaussianMap& map, const std::vector<Eva
                                    const raster::RasterConfig& raster_config) {
   raster::Rasterizer raster(raster_config);
   std::vector<double> psnr[3], ssim[3];  // all, keyframes, non-keyframes
+  std::vector<double> psnr_d[3], ssim_d[3];  // the same on valid-depth pixels
   cv::Mat render8;
   for (const EvalSample& s : samples) {
     raster::RenderView view;
@@ -35,23 +36,28 @@ nlohmann::json render_quality_json(const GaussianMap& map, const std::vector<Eva
     render.convertTo(render8, CV_8UC3, 255.0);
     const Result<double> p = compute_psnr(render8, s.rgb8);
     const Result<double> q = compute_ssim(render8, s.rgb8);
-    if (!p || !q) continue;
+    const Result<double> pd = compute_psnr(render8, s.rgb8, s.depth_valid);
+    const Result<double> qd = compute_ssim(render8, s.rgb8, s.depth_valid);
+    if (!p || !q || !pd || !qd) continue;
     auto add = [&](int g) {
       psnr[g].push_back(std::min(*p, kMaxPsnrDb));
       ssim[g].push_back(*q);
+      psnr_d[g].push_back(std::min(*pd, kMaxPsnrDb));
+      ssim_d[g].push_back(*qd);
     };
     if (s.strided) add(0);
     if (s.keyframe) add(1);
     if (s.strided && !s.keyframe) add(2);
   }
-  return {{"psnr_db",
-           {{"all", mean_or_null(psnr[0])},
-            {"keyframes", mean_or_null(psnr[1])},
-            {"non_keyframes", mean_or_null(psnr[2])}}},
-          {"ssim",
-           {{"all", mean_or_null(ssim[0])},
-            {"keyframes", mean_or_null(ssim[1])},
-            {"non_keyframes", mean_or_null(ssim[2])}}},
+  auto groups = [](const std::vector<double>* v) {
+    return nlohmann::json{{"all", mean_or_null(v[0])},
+                          {"keyframes", mean_or_null(v[1])},
+                          {"non_keyframes", mean_or_null(v[2])}};
+  };
+  return {{"psnr_db", groups(psnr)},
+          {"ssim", groups(ssim)},
+          {"psnr_db_valid_depth", groups(psnr_d)},
+          {"ssim_valid_depth", groups(ssim_d)},
           {"samples",
            {{"all", psnr[0].size()}, {"keyframes", psnr[1].size()},
             {"non_keyframes", psnr[2].size()}}}};

@@ -18,6 +18,7 @@ namespace splatmap::cli {
 /// A frame kept for the render-quality evaluation.
 struct EvalSample {
   cv::Mat rgb8;          ///< [H, W] CV_8UC3 observed colour at the processing resolution
+  cv::Mat depth_valid;   ///< [H, W] CV_8UC1 255 where the observed depth is valid
   PinholeCamera camera;  ///< processing-resolution intrinsics
   SE3 T_w_c;             ///< estimated pose
   bool keyframe = false;
@@ -28,7 +29,8 @@ struct EvalSample {
 /// {"psnr_db": {"all", "keyframes", "non_keyframes"}, "ssim": {...}, "samples": {...}}, means
 /// over the groups: "all" = the strided samples (every n-th frame, keyframes among them
 /// included), "non_keyframes" = the strided samples that are not keyframes (views the map was
-/// not optimised on), "keyframes" = every keyframe. Null where a group is empty.
+/// not optimised on), "keyframes" = every keyframe. Null where a group is empty. The same again
+/// over the pixels with valid observed depth only: "psnr_db_valid_depth", "ssim_valid_depth".
 nlohmann::json render_quality_json(const GaussianMap& map, const std::vector<EvalSample>& samples,
                                    const raster::RasterConfig& raster);
 

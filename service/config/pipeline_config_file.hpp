@@ -124,7 +124,8 @@ void visit_pipeline_config_fields(C& c, Visitor&& v) {
   v("mapping.depth_weight", c.mapping.depth_weight,
     "L1 depth loss weight (GS-SLAM 0.3), per metre");
   v("mapping.isotropy_weight", c.mapping.isotropy_weight,
-    "weight of mean |s - mean(s)| over scales, per metre");
+    "weight of L_iso (mapping_loss.hpp: mean over visible Gaussians of 1/3 sum_k |s_k - "
+    "mean(s)|, s in metres)");
   v("mapping.lr_means_m", c.mapping.lr_means_m, "means, metres");
   v("mapping.lr_log_scales", c.mapping.lr_log_scales, "log-scales");
   v("mapping.lr_quats", c.mapping.lr_quats, "quaternion components");
