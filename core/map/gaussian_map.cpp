@@ -34,6 +34,7 @@ void GaussianStats::resize(size_t n) {
   contribution_sum.resize(n, 0.0f);
   max_radius_px.resize(n, 0.0f);
   created_frame.resize(n, 0);
+  depth_guessed.resize(n, 0);
 }
 
 GaussianMap::GaussianMap(int sh_degree) : sh_degree_(sh_degree) {
@@ -51,6 +52,7 @@ void GaussianMap::reserve(size_t n) {
   stats_.contribution_sum.reserve(n);
   stats_.max_radius_px.reserve(n);
   stats_.created_frame.reserve(n);
+  stats_.depth_guessed.reserve(n);
 }
 
 void GaussianMap::clear() { resize(0); }
@@ -111,6 +113,7 @@ std::vector<int32_t> GaussianMap::compact(const std::vector<uint8_t>& keep) {
   apply_remap(remap, 1, stats_.contribution_sum);
   apply_remap(remap, 1, stats_.max_radius_px);
   apply_remap(remap, 1, stats_.created_frame);
+  apply_remap(remap, 1, stats_.depth_guessed);
   return remap;
 }
 
@@ -120,7 +123,7 @@ Status GaussianMap::validate() const {
                         quats_.size() == 4 * n && sh_dc_.size() == 3 * n &&
                         sh_rest_.size() == sh_rest_stride() * n && stats_.times_seen.size() == n &&
                         stats_.contribution_sum.size() == n && stats_.max_radius_px.size() == n &&
-                        stats_.created_frame.size() == n;
+                        stats_.created_frame.size() == n && stats_.depth_guessed.size() == n;
   if (!sizes_ok) {
     return Error{ErrorCode::kInvalidArgument,
                  "GaussianMap arrays disagree in size (N = " + std::to_string(n) + ")"};

@@ -51,6 +51,9 @@ struct GaussianStats {
   std::vector<float> contribution_sum;  ///< [N] accumulated alpha-blending weight over frames
   std::vector<float> max_radius_px;     ///< [N] largest projected radius seen, pixels
   std::vector<int64_t> created_frame;   ///< [N] index of the frame that created the Gaussian
+  /// [N] 1 if seeded at a guessed depth (a hole without observed depth): colour only, so
+  /// tracking leaves it out of its renders.
+  std::vector<uint8_t> depth_guessed;
 
   void resize(size_t n);
 };

@@ -1,6 +1,8 @@
 #include "core/mapping/map_expansion.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace splatmap {
 namespace {
@@ -52,6 +54,63 @@ int64_t seed_keyframe(const Keyframe& keyframe, const DepthSeedingConfig& seedin
                       const cv::Mat& skip, GaussianMap& map) {
   return seed_gaussians_from_depth(to_rgbd_frame(keyframe.frame), keyframe.T_w_c, seeding,
                                    keyframe.id, map, skip);
+}
+
+namespace {
+
+/// Row-wise nearest valid depth: out(y, x) = depth of the closest valid pixel in row y (0 if
+/// the row has none). `left` is scratch, one entry per column.
+void fill_rows_nearest(const cv::Mat& depth, cv::Mat& out, std::vector<int>& left) {
+  out.create(depth.size(), CV_32FC1);
+  left.resize(static_cast<size_t>(depth.cols));
+  for (int y = 0; y < depth.rows; ++y) {
+    const float* d = depth.ptr<float>(y);
+    float* o = out.ptr<float>(y);
+    int last = -1;  // left to right: the last valid column so far
+    for (int x = 0; x < depth.cols; ++x) {
+      if (d[x] > 0.0f) last = x;
+      left[static_cast<size_t>(x)] = last;
+      o[x] = last >= 0 ? d[last] : 0.0f;
+    }
+    int next = -1;  // right to left: take the next valid column when it is nearer
+    for (int x = depth.cols - 1; x >= 0; --x) {
+      if (d[x] > 0.0f) next = x;
+      const int l = left[static_cast<size_t>(x)];
+      if (next >= 0 && (l < 0 || next - x < x - l)) o[x] = d[next];
+    }
+  }
+}
+
+}  // namespace
+
+int64_t seed_missing_depth(const Keyframe& keyframe, const DepthSeedingConfig& seeding,
+                           const raster::RenderOutput* render, float min_alpha, GaussianMap& map) {
+  const ProcessedFrame& f = keyframe.frame;
+  RgbdFrame filled = to_rgbd_frame(f);
+  std::vector<int> left;
+  fill_rows_nearest(f.depth_m, filled.depth_m, left);
+  cv::Mat skip(f.height(), f.width(), CV_8UC1);
+  int64_t to_seed = 0;
+  for (int y = 0; y < f.height(); ++y) {
+    const float* depth = f.depth_m.ptr<float>(y);
+    const float* weight = f.weight.ptr<float>(y);
+    const float* proxy = filled.depth_m.ptr<float>(y);
+    uint8_t* out = skip.ptr<uint8_t>(y);
+    for (int x = 0; x < f.width(); ++x) {
+      const size_t p = static_cast<size_t>(y) * f.width() + x;
+      const bool hole = render == nullptr || render->alpha[p] < min_alpha;
+      const bool seed = depth[x] <= 0.0f && proxy[x] > 0.0f && weight[x] > 0.0f && hole;
+      out[x] = seed ? 0 : kSkip;
+      to_seed += seed;
+    }
+  }
+  if (to_seed == 0) return 0;
+  const size_t before = map.size();
+  const int64_t added =
+      seed_gaussians_from_depth(filled, keyframe.T_w_c, seeding, keyframe.id, map, skip);
+  std::fill(map.stats().depth_guessed.begin() + static_cast<std::ptrdiff_t>(before),
+            map.stats().depth_guessed.end(), uint8_t{1});
+  return added;
 }
 
 }  // namespace splatmap

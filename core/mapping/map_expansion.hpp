@@ -36,4 +36,14 @@ int64_t expansion_skip_mask(const raster::RenderOutput& render, const ProcessedF
 int64_t seed_keyframe(const Keyframe& keyframe, const DepthSeedingConfig& seeding,
                       const cv::Mat& skip, GaussianMap& map);
 
+/// Seeds the holes that have no observed depth (sensor shadows, range limits, the border that
+/// depth registration leaves), so the map covers the whole image and renders its colour there:
+/// at pixels without valid depth, with weight > 0, where the render (null = empty map) has
+/// opacity below min_alpha, Gaussians are placed at the depth of the nearest valid pixel of
+/// the same row (rows without valid depth are left alone). Their depth is a guess: the depth
+/// loss never sees them, and a later keyframe that observes the surface re-seeds it (a surface
+/// in front) or prunes them (free space). Returns the number added.
+int64_t seed_missing_depth(const Keyframe& keyframe, const DepthSeedingConfig& seeding,
+                           const raster::RenderOutput* render, float min_alpha, GaussianMap& map);
+
 }  // namespace splatmap

@@ -185,9 +185,15 @@ int64_t Mapper::expand(const Keyframe& kf) {
   seeding.initial_opacity = config_.seed_opacity;
   seeding.min_depth_m = kSeedMinDepthM;
   seeding.max_depth_m = kSeedMaxDepthM;
+  const float min_alpha = static_cast<float>(config_.expand_min_alpha);
   if (map_.empty()) {
     adam_->skip.release();  // first keyframe: seed every valid pixel
-  } else {
+    const int64_t added = seed_keyframe(kf, seeding, adam_->skip, map_);
+    return added + (config_.seed_missing_depth ? seed_missing_depth(kf, seeding, nullptr,
+                                                                    min_alpha, map_)
+                                               : 0);
+  }
+  {
     const Clock::time_point t0 = Clock::now();
     const raster::RenderView view{kf.frame.camera, kf.T_w_c.inverse(), Eigen::Vector3f::Zero()};
     const raster::RenderOutput& render = raster_->forward(map_, view);
@@ -195,9 +201,13 @@ int64_t Mapper::expand(const Keyframe& kf) {
     const ExpansionThresholds thresholds{static_cast<float>(config_.expand_min_alpha),
                                          static_cast<float>(config_.expand_depth_error_m),
                                          static_cast<float>(config_.expand_color_error)};
-    if (expansion_skip_mask(render, kf.frame, thresholds, adam_->skip) == 0) return 0;
+    // Missing-depth holes first: seeding appends to the map, the render stays valid.
+    const int64_t filled = config_.seed_missing_depth
+                               ? seed_missing_depth(kf, seeding, &render, min_alpha, map_)
+                               : 0;
+    if (expansion_skip_mask(render, kf.frame, thresholds, adam_->skip) == 0) return filled;
+    return filled + seed_keyframe(kf, seeding, adam_->skip, map_);
   }
-  return seed_keyframe(kf, seeding, adam_->skip, map_);
 }
 
 int64_t Mapper::prune() {

@@ -108,7 +108,17 @@ void Tracker::render_model(const GaussianMap& map, const PinholeCamera& camera, 
   raster::RenderView view;
   view.camera = camera;
   view.T_c_w = T_w_m.inverse();
-  const raster::RenderOutput& out = raster_.forward(map, view);
+  // Gaussians at a guessed depth (holes without observed depth) carry colour, not geometry.
+  const std::vector<uint8_t>& guessed = map.stats().depth_guessed;
+  raster::RenderSubset subset;
+  if (std::find(guessed.begin(), guessed.end(), uint8_t{1}) != guessed.end()) {
+    model_ids_.clear();
+    for (size_t i = 0; i < guessed.size(); ++i) {
+      if (guessed[i] == 0) model_ids_.push_back(static_cast<int32_t>(i));
+    }
+    subset.gaussian_ids = model_ids_;
+  }
+  const raster::RenderOutput& out = raster_.forward(map, view, subset);
   make_model_frame(out, camera, T_w_m, static_cast<float>(config_.model_min_alpha), model_);
 }
 

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <span>
+#include <vector>
 
 #include "core/common/status.hpp"
 #include "core/frame/processed_frame.hpp"
@@ -95,6 +96,7 @@ class Tracker {
   CoarseTracker coarse_;
   FineTracker fine_;
   ModelFrame model_;
+  std::vector<int32_t> model_ids_;  // Gaussians rendered for the model (reused buffer)
   SE3 T_w_prev_;       // last accepted pose
   SE3 T_prev_prev_;    // the one before (velocity)
   double t_prev_s_ = 0.0;

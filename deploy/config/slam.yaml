@@ -63,6 +63,7 @@ mapping:
   seed_pixel_stride: 2                 # expansion samples every n-th pixel (>= 1)
   seed_scale_factor: 0.15              # new Gaussian std-dev as a fraction of the seeding grid spacing on the surface (seed_pixel_stride px)
   seed_opacity: 0.9                    # opacity of new Gaussians, (0, 1)
+  seed_missing_depth: true             # also seed holes without observed depth (row-nearest depth)
   expand_min_alpha: 0.5                # render opacity below this = hole
   expand_depth_error_m: 0.05           # observed surface in front of the render by more = new
   expand_color_error: 0.3              # mean |colour error| above this (with depth agreeing within expand_depth_error_m) also seeds

@@ -137,6 +137,8 @@ void visit_pipeline_config_fields(C& c, Visitor&& v) {
     "new Gaussian std-dev as a fraction of the seeding grid spacing on the surface "
     "(seed_pixel_stride px)");
   v("mapping.seed_opacity", c.mapping.seed_opacity, "opacity of new Gaussians, (0, 1)");
+  v("mapping.seed_missing_depth", c.mapping.seed_missing_depth,
+    "also seed holes without observed depth (row-nearest depth)");
   v("mapping.expand_min_alpha", c.mapping.expand_min_alpha, "render opacity below this = hole");
   v("mapping.expand_depth_error_m", c.mapping.expand_depth_error_m,
     "observed surface in front of the render by more = new");
