@@ -12,6 +12,9 @@ Status KeyframeConfig::validate() const {
   if (!(min_overlap >= 0.0 && min_overlap <= 1.0)) {
     return bad("keyframes.min_overlap must be in [0, 1]");
   }
+  if (!(urgent_overlap >= 0.0 && urgent_overlap <= min_overlap)) {
+    return bad("keyframes.urgent_overlap must be in [0, keyframes.min_overlap]");
+  }
   if (max_interval < 1) {
     return bad("keyframes.max_interval must be >= 1, got " + std::to_string(max_interval));
   }

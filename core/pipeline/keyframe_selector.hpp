@@ -17,6 +17,8 @@ struct KeyframeConfig {
   double max_rotation_deg = 8.0;    ///< ... or this much rotation, degrees
   double min_overlap = 0.85;        ///< ... or when the inlier ratio drops below this, [0, 1]
   int max_interval = 5;             ///< ... or after this many frames (>= 1)
+  double urgent_overlap = 0.5;      ///< below this inlier ratio a keyframe interrupts mapping
+                                    ///< of the previous one, [0, min_overlap]
 
   /// Checks the fields; the error names the field (prefix "keyframes.") and its bound.
   Status validate() const;

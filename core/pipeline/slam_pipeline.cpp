@@ -81,7 +81,7 @@ FrameResult SlamPipeline::track(const RgbdFrame& frame) {
   }
   // While lost the map is not updated: no keyframes.
   const bool mapping_idle = keyframes_mapped_.load() == next_keyframe_id_;
-  const bool urgent = out.quality.inlier_ratio < config_.keyframes.min_overlap &&
+  const bool urgent = out.quality.inlier_ratio < config_.keyframes.urgent_overlap &&
                       keyframes_started_.load() == next_keyframe_id_;
   if (tracked.state != TrackingState::kLost && (mapping_idle || urgent) &&
       selector_.select(out.T_w_c, out.quality)) {

@@ -67,7 +67,7 @@ class SlamPipeline {
   /// Tracking side. Until the first keyframe has been mapped, frames initialise (the first one
   /// is the keyframe at the identity pose; later ones wait and are reported as initializing).
   /// While the previous keyframe is still being mapped, a new one is selected only when the map
-  /// covers too little of the frame (inlier ratio below keyframes.min_overlap); it then cuts
+  /// covers too little of the frame (inlier ratio below keyframes.urgent_overlap); it then cuts
   /// the running optimisation short, so new geometry reaches tracking first. At most one
   /// keyframe ever waits, so a mapping thread that falls behind spaces keyframes out instead of
   /// queueing stale ones.

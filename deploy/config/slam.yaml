@@ -46,11 +46,12 @@ keyframes:
   max_rotation_deg: 8.0                # ... or this much rotation, degrees
   min_overlap: 0.85                    # ... or when the inlier ratio drops below this, [0, 1]
   max_interval: 5                      # ... or after this many frames (>= 1)
+  urgent_overlap: 0.5                  # below this inlier ratio a keyframe interrupts mapping of the previous one, [0, min_overlap]
 
 mapping:
   window_size: 8                       # keyframes in the sliding window (>= 1)
   max_iterations: 30                   # optimisation iterations per keyframe (>= 0)
-  budget_ms: 400.0                     # time budget per keyframe, ms; <= 0 = no limit
+  budget_ms: 250.0                     # time budget per keyframe, ms; <= 0 = no limit
   pixel_stride: 1                      # optimise on every n-th pixel in x and y (>= 1)
   color_weight: 0.8                    # L1 colour loss weight (GS-SLAM 0.8)
   depth_weight: 0.3                    # L1 depth loss weight (GS-SLAM 0.3), per metre

@@ -113,6 +113,8 @@ void visit_pipeline_config_fields(C& c, Visitor&& v) {
   v("keyframes.min_overlap", c.keyframes.min_overlap,
     "... or when the inlier ratio drops below this, [0, 1]");
   v("keyframes.max_interval", c.keyframes.max_interval, "... or after this many frames (>= 1)");
+  v("keyframes.urgent_overlap", c.keyframes.urgent_overlap,
+    "below this inlier ratio a keyframe interrupts mapping of the previous one, [0, min_overlap]");
   // MapperConfig, core/mapping/mapper.hpp
   v("mapping.window_size", c.mapping.window_size, "keyframes in the sliding window (>= 1)");
   v("mapping.max_iterations", c.mapping.max_iterations,
