@@ -3,6 +3,8 @@
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <fstream>
+#include <string>
 #include <numeric>
 
 #include "core/eval/ate.hpp"
@@ -83,9 +85,16 @@ nlohmann::json timing_json(std::vector<double> v) {
 }
 
 double peak_rss_mib() {
+  // VmHWM is this process image's high-water mark; getrusage's ru_maxrss is not reset by exec
+  // and can report the parent's peak (e.g. a Python benchmark driver).
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line)) {
+    if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;  // kB
+  }
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
-  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // KiB on Linux
 }
 
 }  // namespace splatmap::cli

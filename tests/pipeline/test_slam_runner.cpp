@@ -60,8 +60,10 @@ TEST(SlamRunner, AsyncMappingTracksEveryFrameAndMapsKeyframes) {
   EXPECT_EQ(s.frames_dropped, 0);
   EXPECT_EQ(lost, 0);
   EXPECT_EQ(s.lost_frames, 0);
-  EXPECT_GE(s.keyframes, 30 / config.keyframes.max_interval);
-  EXPECT_EQ(s.keyframes_mapped + s.keyframes_dropped, s.keyframes);
+  // Keyframes are spaced by mapping throughput (at most one waits), so none is ever dropped.
+  EXPECT_GE(s.keyframes, 2);
+  EXPECT_EQ(s.keyframes_dropped, 0);
+  EXPECT_EQ(s.keyframes_mapped, s.keyframes);
   EXPECT_EQ(mapped.load(), s.keyframes_mapped);
   EXPECT_FALSE(s.stopped);
 }
