@@ -6,15 +6,12 @@
 #include "core/pipeline/slam_pipeline.hpp"
 #include "drivers/synthetic/synthetic_source.hpp"
 #include "tests/pipeline/pipeline_fixture.hpp"
+#include "tests/support/slam_scenes.hpp"
 
 namespace splatmap {
 namespace {
 
-SyntheticSource make_source(int frames) {
-  SyntheticConfig c;
-  c.num_frames = frames;
-  return SyntheticSource(c);
-}
+SyntheticSource make_source(int frames) { return test::make_synthetic(false, frames); }
 
 TEST(Pipeline, ShortSyntheticSequenceStaysUnderAteBound) {
   SyntheticSource source = make_source(45);

@@ -10,15 +10,12 @@
 #include "drivers/synthetic/synthetic_source.hpp"
 #include "service/runtime/slam_runner.hpp"
 #include "tests/pipeline/pipeline_fixture.hpp"
+#include "tests/support/slam_scenes.hpp"
 
 namespace splatmap {
 namespace {
 
-SyntheticSource make_source(int frames) {
-  SyntheticConfig c;
-  c.num_frames = frames;
-  return SyntheticSource(c);
-}
+SyntheticSource make_source(int frames) { return test::make_synthetic(false, frames); }
 
 /// Test stand-in for a flaky driver: every third frame of a synthetic stream is reported bad.
 class FlakySource : public FrameSource {
