@@ -80,10 +80,10 @@ BlockDepth block_depth(const RgbdFrame& frame, const ProcessingConfig& config, i
 void prepare_frame(const RgbdFrame& frame, const ProcessingConfig& config, ProcessedFrame& out) {
   SPLATMAP_CHECK(!validate_frame(frame), "prepare_frame: invalid frame");
   const int w = config.width > 0 ? config.width : frame.width();
-  const int h = config.width > 0
-                    ? static_cast<int>(std::lround(static_cast<double>(frame.height()) * w /
-                                                   frame.width()))
-                    : frame.height();
+  const int h =
+      config.width > 0
+          ? static_cast<int>(std::lround(static_cast<double>(frame.height()) * w / frame.width()))
+          : frame.height();
   out.index = frame.index;
   out.t_s = frame.t_s;
   out.T_w_c_gt = frame.T_w_c_gt;

@@ -13,9 +13,9 @@
 namespace splatmap {
 
 struct ProcessingConfig {
-  int width = 320;            ///< processing width, px (height keeps the aspect); 0 = input size
-  double min_depth_m = 0.1;   ///< depth below this is invalid, metres
-  double max_depth_m = 5.0;   ///< depth beyond this is invalid, metres
+  int width = 320;           ///< processing width, px (height keeps the aspect); 0 = input size
+  double min_depth_m = 0.1;  ///< depth below this is invalid, metres
+  double max_depth_m = 5.0;  ///< depth beyond this is invalid, metres
 
   /// Checks the fields; the error names the field and its bound.
   Status validate() const;
@@ -39,8 +39,8 @@ struct ProcessedFrame {
 
 /// Downscales (colour: area average; depth: per block, the mean of the valid samples when they lie
 /// on one surface, else the nearest one, so depth is never blended across edges; weight 0 where
-/// any sample of the block is masked) and converts `frame` into `out`, reusing out's buffers when sizes match.
-/// `frame` must pass validate_frame().
+/// any sample of the block is masked) and converts `frame` into `out`, reusing out's buffers when
+/// sizes match. `frame` must pass validate_frame().
 void prepare_frame(const RgbdFrame& frame, const ProcessingConfig& config, ProcessedFrame& out);
 
 /// Converts back to an RgbdFrame (8-bit colour; mask = weight < 0.5), e.g. for depth seeding.

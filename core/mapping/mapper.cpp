@@ -189,9 +189,9 @@ int64_t Mapper::expand(const Keyframe& kf) {
   if (map_.empty()) {
     adam_->skip.release();  // first keyframe: seed every valid pixel
     const int64_t added = seed_keyframe(kf, seeding, adam_->skip, map_);
-    return added + (config_.seed_missing_depth ? seed_missing_depth(kf, seeding, nullptr,
-                                                                    min_alpha, map_)
-                                               : 0);
+    return added + (config_.seed_missing_depth
+                        ? seed_missing_depth(kf, seeding, nullptr, min_alpha, map_)
+                        : 0);
   }
   {
     const Clock::time_point t0 = Clock::now();
@@ -202,9 +202,8 @@ int64_t Mapper::expand(const Keyframe& kf) {
                                          static_cast<float>(config_.expand_depth_error_m),
                                          static_cast<float>(config_.expand_color_error)};
     // Missing-depth holes first: seeding appends to the map, the render stays valid.
-    const int64_t filled = config_.seed_missing_depth
-                               ? seed_missing_depth(kf, seeding, &render, min_alpha, map_)
-                               : 0;
+    const int64_t filled =
+        config_.seed_missing_depth ? seed_missing_depth(kf, seeding, &render, min_alpha, map_) : 0;
     if (expansion_skip_mask(render, kf.frame, thresholds, adam_->skip) == 0) return filled;
     return filled + seed_keyframe(kf, seeding, adam_->skip, map_);
   }

@@ -4,5 +4,6 @@ target_sources(splatmap_core PRIVATE
   coarse_residuals.cpp
   coarse_tracker.cpp
   fine_tracker.cpp
+  fine_tracker_loss.cpp
   tracker.cpp
 )

@@ -31,10 +31,14 @@ double pose_distance(const SE3& a, const SE3& b) {
 
 const char* tracking_state_name(TrackingState state) {
   switch (state) {
-    case TrackingState::kInitializing: return "initializing";
-    case TrackingState::kTracking: return "tracking";
-    case TrackingState::kLost: return "lost";
-    case TrackingState::kRecovered: return "recovered";
+    case TrackingState::kInitializing:
+      return "initializing";
+    case TrackingState::kTracking:
+      return "tracking";
+    case TrackingState::kLost:
+      return "lost";
+    case TrackingState::kRecovered:
+      return "recovered";
   }
   return "unknown";
 }
@@ -178,7 +182,8 @@ bool Tracker::recover(const ProcessedFrame& frame, const GaussianMap& map,
   std::vector<int> order(keyframe_poses.size());
   for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
   std::sort(order.begin(), order.end(), [&](int a, int b) {
-    return pose_distance(T_w_prev_, keyframe_poses[a]) < pose_distance(T_w_prev_, keyframe_poses[b]);
+    return pose_distance(T_w_prev_, keyframe_poses[a]) <
+           pose_distance(T_w_prev_, keyframe_poses[b]);
   });
   if (order.size() > static_cast<size_t>(config_.recovery_keyframes)) {
     order.resize(static_cast<size_t>(config_.recovery_keyframes));

@@ -30,11 +30,11 @@ enum class TrackingState : uint8_t {
 const char* tracking_state_name(TrackingState state);
 
 struct TrackingQuality {
-  double inlier_ratio = 0.0;    ///< coarse stage: associated / valid-depth pixels
-  double rms_geo_m = 0.0;       ///< coarse stage: RMS point-to-plane residual, metres
-  double rms_photo = 0.0;       ///< coarse stage: RMS intensity residual
-  int coarse_iterations = 0;    ///< Gauss-Newton iterations
-  int fine_iterations = 0;      ///< render-and-compare iterations
+  double inlier_ratio = 0.0;  ///< coarse stage: associated / valid-depth pixels
+  double rms_geo_m = 0.0;     ///< coarse stage: RMS point-to-plane residual, metres
+  double rms_photo = 0.0;     ///< coarse stage: RMS intensity residual
+  int coarse_iterations = 0;  ///< Gauss-Newton iterations
+  int fine_iterations = 0;    ///< render-and-compare iterations
   double fine_loss_initial = 0.0;
   double fine_loss_final = 0.0;
 };
@@ -44,9 +44,9 @@ struct TrackerConfig {
   FineTrackerConfig fine;
   // Off by default: on this pipeline's maps it did not lower ATE and halved the frame rate
   // (measurements in README, Benchmarks).
-  bool fine_enabled = false;        ///< run the fine (render-and-compare) stage
-  double budget_ms = 70.0;          ///< per-frame tracking budget (render+coarse+fine), ms; <= 0 = none
-  double model_min_alpha = 0.5;     ///< model pixels with less rendered opacity are holes
+  bool fine_enabled = false;  ///< run the fine (render-and-compare) stage
+  double budget_ms = 70.0;    ///< per-frame tracking budget (render+coarse+fine), ms; <= 0 = none
+  double model_min_alpha = 0.5;        ///< model pixels with less rendered opacity are holes
   double lost_min_inlier_ratio = 0.3;  ///< lost below this inlier ratio
   double lost_max_rms_geo_m = 0.03;    ///< lost above this point-to-plane RMS, metres
   double lost_max_jump_m = 0.3;        ///< lost if the pose moves further from the prediction, m
@@ -97,8 +97,8 @@ class Tracker {
   FineTracker fine_;
   ModelFrame model_;
   std::vector<int32_t> model_ids_;  // Gaussians rendered for the model (reused buffer)
-  SE3 T_w_prev_;       // last accepted pose
-  SE3 T_prev_prev_;    // the one before (velocity)
+  SE3 T_w_prev_;                    // last accepted pose
+  SE3 T_prev_prev_;                 // the one before (velocity)
   double t_prev_s_ = 0.0;
   double dt_prev_s_ = 0.0;  // time between the last two accepted poses, 0 = no velocity
   bool lost_ = false;

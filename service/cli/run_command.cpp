@@ -36,10 +36,10 @@ struct RunOptions {
   std::filesystem::path out_dir = "out/run";
   int64_t max_frames = -1;
   bool sync_mapping = false;
-  int eval_every = 5;         // render-quality sample every n-th frame from n/2, plus every
-                              // keyframe (0 = off)
-  int final_refine = 0;       // extra mapping iterations over the window at the end
-  double progress_s = 5.0;    // progress line period, seconds (0 = off)
+  int eval_every = 5;       // render-quality sample every n-th frame from n/2, plus every
+                            // keyframe (0 = off)
+  int final_refine = 0;     // extra mapping iterations over the window at the end
+  double progress_s = 5.0;  // progress line period, seconds (0 = off)
 };
 
 /// Everything the callbacks collect while the pipeline runs.
@@ -48,18 +48,24 @@ struct RunLog {
   std::vector<EvalSample> samples;
   std::vector<double> track_ms, prepare_ms, render_ms, coarse_ms, fine_ms, map_ms;
   std::vector<double> map_iterations;
-  std::string frames_csv = "index,t_s,state,keyframe,inlier_ratio,rms_geo_m,rms_photo,"
-                           "coarse_iterations,fine_iterations,map_size,track_ms\n";
+  std::string frames_csv =
+      "index,t_s,state,keyframe,inlier_ratio,rms_geo_m,rms_photo,"
+      "coarse_iterations,fine_iterations,map_size,track_ms\n";
   int64_t last_map_size = 0;
   int64_t keyframes = 0;
 };
 
 nlohmann::json stats_json(const RunnerStats& s) {
-  return {{"frames_read", s.frames_read},         {"frames_skipped", s.frames_skipped},
-          {"frames_dropped", s.frames_dropped},   {"frames_tracked", s.frames_tracked},
-          {"keyframes", s.keyframes},             {"keyframes_dropped", s.keyframes_dropped},
-          {"keyframes_mapped", s.keyframes_mapped}, {"lost_frames", s.lost_frames},
-          {"recoveries", s.recoveries},           {"stopped_early", s.stopped}};
+  return {{"frames_read", s.frames_read},
+          {"frames_skipped", s.frames_skipped},
+          {"frames_dropped", s.frames_dropped},
+          {"frames_tracked", s.frames_tracked},
+          {"keyframes", s.keyframes},
+          {"keyframes_dropped", s.keyframes_dropped},
+          {"keyframes_mapped", s.keyframes_mapped},
+          {"lost_frames", s.lost_frames},
+          {"recoveries", s.recoveries},
+          {"stopped_early", s.stopped}};
 }
 
 Result<PipelineConfig> load_config(const RunOptions& o) {
@@ -70,8 +76,8 @@ Result<PipelineConfig> load_config(const RunOptions& o) {
 /// The per-frame callback: trajectory, samples, timings, a progress line now and then.
 SlamRunner::ResultCallback make_result_callback(const RunOptions& o, RunLog& log,
                                                 const std::optional<int64_t>& total) {
-  auto last_progress = std::make_shared<std::chrono::steady_clock::time_point>(
-      std::chrono::steady_clock::now());
+  auto last_progress =
+      std::make_shared<std::chrono::steady_clock::time_point>(std::chrono::steady_clock::now());
   auto start = *last_progress;
   return [&o, &log, total, last_progress, start](const FrameResult& r, const ProcessedFrame& f) {
     if (r.state != TrackingState::kLost) log.estimate.push_back({r.t_s, r.T_w_c});
@@ -82,11 +88,11 @@ SlamRunner::ResultCallback make_result_callback(const RunOptions& o, RunLog& log
     log.coarse_ms.push_back(r.timings.coarse_ms);
     log.fine_ms.push_back(r.timings.fine_ms);
     log.last_map_size = r.map_size;
-    log.frames_csv += fmt::format("{},{:.6f},{},{},{:.4f},{:.5f},{:.4f},{},{},{},{:.2f}\n", r.index,
-                                  r.t_s, tracking_state_name(r.state), r.is_keyframe ? 1 : 0,
-                                  r.quality.inlier_ratio, r.quality.rms_geo_m, r.quality.rms_photo,
-                                  r.quality.coarse_iterations, r.quality.fine_iterations,
-                                  r.map_size, r.timings.track_ms);
+    log.frames_csv +=
+        fmt::format("{},{:.6f},{},{},{:.4f},{:.5f},{:.4f},{},{},{},{:.2f}\n", r.index, r.t_s,
+                    tracking_state_name(r.state), r.is_keyframe ? 1 : 0, r.quality.inlier_ratio,
+                    r.quality.rms_geo_m, r.quality.rms_photo, r.quality.coarse_iterations,
+                    r.quality.fine_iterations, r.map_size, r.timings.track_ms);
     if (r.is_keyframe) ++log.keyframes;
     if (r.state == TrackingState::kLost) spdlog::debug("frame {} lost", r.index);
     if (r.state == TrackingState::kRecovered) spdlog::info("frame {}: tracking recovered", r.index);
@@ -103,8 +109,8 @@ SlamRunner::ResultCallback make_result_callback(const RunOptions& o, RunLog& log
       *last_progress = now;
       const double s = std::chrono::duration<double>(now - start).count();
       spdlog::info("frame {}{}  {:.1f} frames/s  map {} Gaussians  {} keyframes  {}", r.index + 1,
-                   total ? "/" + std::to_string(*total) : "", log.track_ms.size() / s,
-                   r.map_size, log.keyframes, tracking_state_name(r.state));
+                   total ? "/" + std::to_string(*total) : "", log.track_ms.size() / s, r.map_size,
+                   log.keyframes, tracking_state_name(r.state));
     }
   };
 }
@@ -184,9 +190,10 @@ int run_slam(const RunOptions& o) {
       {"ate", ate_json(log.ground_truth, log.estimate)},
       {"map_size", final_map.size()},
       {"peak_rss_mb", peak_rss_mib()},
-      {"processing", {{"width", pipeline.last_frame().width()},
-                      {"height", pipeline.last_frame().height()},
-                      {"sync_mapping", o.sync_mapping}}},
+      {"processing",
+       {{"width", pipeline.last_frame().width()},
+        {"height", pipeline.last_frame().height()},
+        {"sync_mapping", o.sync_mapping}}},
       {"timings_ms",
        {{"track", timing_json(log.track_ms)},
         {"prepare", timing_json(log.prepare_ms)},
@@ -198,7 +205,8 @@ int run_slam(const RunOptions& o) {
   };
   for (const char* key : {"track", "map_per_keyframe"}) {  // flat keys for the bench table
     const nlohmann::json t = summary["timings_ms"][key];
-    summary["timings_ms"][std::string(key) + "_median"] = t.is_null() ? nlohmann::json(0.0) : t["median"];
+    summary["timings_ms"][std::string(key) + "_median"] =
+        t.is_null() ? nlohmann::json(0.0) : t["median"];
   }
   const nlohmann::json quality = render_quality_json(final_map, log.samples, config->raster);
   summary["psnr_db"] = quality["psnr_db"];
@@ -211,14 +219,14 @@ int run_slam(const RunOptions& o) {
     return 1;
   }
   const auto& ate = summary["ate"];
-  spdlog::info("{} frames in {:.1f} s ({:.1f} frames/s), {} keyframes, {} lost; map {} Gaussians; "
-               "ATE RMSE {}; PSNR {} dB",
-               stats.frames_tracked, stats.wall_s, fps, stats.keyframes, stats.lost_frames,
-               final_map.size(),
-               ate.is_null() ? "n/a" : fmt::format("{:.2f} cm", ate["rmse_m"].get<double>() * 100),
-               quality["psnr_db"]["all"].is_null()
-                   ? "n/a"
-                   : fmt::format("{:.2f}", quality["psnr_db"]["all"].get<double>()));
+  spdlog::info(
+      "{} frames in {:.1f} s ({:.1f} frames/s), {} keyframes, {} lost; map {} Gaussians; "
+      "ATE RMSE {}; PSNR {} dB",
+      stats.frames_tracked, stats.wall_s, fps, stats.keyframes, stats.lost_frames, final_map.size(),
+      ate.is_null() ? "n/a" : fmt::format("{:.2f} cm", ate["rmse_m"].get<double>() * 100),
+      quality["psnr_db"]["all"].is_null()
+          ? "n/a"
+          : fmt::format("{:.2f}", quality["psnr_db"]["all"].get<double>()));
   spdlog::info("wrote {}/{{trajectory.txt, map.ply, summary.json}}", o.out_dir.string());
   return 0;
 }

@@ -4,8 +4,8 @@
 
 #include <algorithm>
 #include <fstream>
-#include <string>
 #include <numeric>
+#include <string>
 
 #include "core/eval/ate.hpp"
 #include "core/eval/image_metrics.hpp"
@@ -26,7 +26,7 @@ nlohmann::json mean_or_null(const std::vector<double>& v) {
 nlohmann::json render_quality_json(const GaussianMap& map, const std::vector<EvalSample>& samples,
                                    const raster::RasterConfig& raster_config) {
   raster::Rasterizer raster(raster_config);
-  std::vector<double> psnr[3], ssim[3];  // all, keyframes, non-keyframes
+  std::vector<double> psnr[3], ssim[3];      // all, keyframes, non-keyframes
   std::vector<double> psnr_d[3], ssim_d[3];  // the same on valid-depth pixels
   cv::Mat render8;
   for (const EvalSample& s : samples) {
@@ -61,7 +61,8 @@ nlohmann::json render_quality_json(const GaussianMap& map, const std::vector<Eva
           {"psnr_db_valid_depth", groups(psnr_d)},
           {"ssim_valid_depth", groups(ssim_d)},
           {"samples",
-           {{"all", psnr[0].size()}, {"keyframes", psnr[1].size()},
+           {{"all", psnr[0].size()},
+            {"keyframes", psnr[1].size()},
             {"non_keyframes", psnr[2].size()}}}};
 }
 
@@ -70,8 +71,8 @@ nlohmann::json ate_json(const Trajectory& ground_truth, const Trajectory& estima
   const Result<AteResult> ate = compute_ate(ground_truth, estimate, AteConfig{});
   if (!ate) return nullptr;
   const ErrorStats& e = ate->error_m;
-  return {{"rmse_m", e.rmse}, {"mean_m", e.mean},   {"median_m", e.median},
-          {"max_m", e.max},   {"std_m", e.std},     {"count", e.count}};
+  return {{"rmse_m", e.rmse}, {"mean_m", e.mean}, {"median_m", e.median},
+          {"max_m", e.max},   {"std_m", e.std},   {"count", e.count}};
 }
 
 nlohmann::json timing_json(std::vector<double> v) {

@@ -62,9 +62,8 @@ RunnerStats SlamRunner::run(const std::atomic<bool>& stop, const ResultCallback&
     }
     if (on_mapped) on_mapped(r);
   };
-  std::thread capture([&] {
-    capture_loop(source_, config_, stop, frames, free_frames, on_skip, capture_stats);
-  });
+  std::thread capture(
+      [&] { capture_loop(source_, config_, stop, frames, free_frames, on_skip, capture_stats); });
   std::thread mapping;
   if (config_.async_mapping) {
     mapping = std::thread([&] {

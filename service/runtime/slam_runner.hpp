@@ -34,8 +34,8 @@ struct RunnerStats {
   int64_t keyframes_mapped = 0;
   int64_t lost_frames = 0;
   int64_t recoveries = 0;
-  double wall_s = 0.0;            ///< from start to the last keyframe mapped
-  bool stopped = false;           ///< ended by the stop flag rather than by the source
+  double wall_s = 0.0;   ///< from start to the last keyframe mapped
+  bool stopped = false;  ///< ended by the stop flag rather than by the source
 };
 
 class SlamRunner {

@@ -31,8 +31,8 @@ double hole_coverage(const GaussianMap& map, const Keyframe& kf, const cv::Rect&
 
 TEST(MissingDepth, HolesWithoutDepthAreSeededAndFlagged) {
   const cv::Rect hole(40, 30, 30, 40);
-  const Keyframe kf = keyframe_with_depth_hole(hole.x, hole.x + hole.width, hole.y,
-                                               hole.y + hole.height);
+  const Keyframe kf =
+      keyframe_with_depth_hole(hole.x, hole.x + hole.width, hole.y, hole.y + hole.height);
   MapperConfig off = test_mapper_config(0);
   off.seed_missing_depth = false;
   Mapper without(off, test_raster_config());
@@ -56,8 +56,8 @@ TEST(MissingDepth, HolesWithoutDepthAreSeededAndFlagged) {
     const auto m = with.map().means();
     const Eigen::Vector3d p_c = T_c_w * Eigen::Vector3d(m[3 * i], m[3 * i + 1], m[3 * i + 2]);
     const Eigen::Vector2d uv = kf.frame.camera.project(p_c);
-    EXPECT_TRUE(hole.contains(cv::Point(static_cast<int>(std::lround(uv.x())),
-                                        static_cast<int>(std::lround(uv.y())))))
+    EXPECT_TRUE(hole.contains(
+        cv::Point(static_cast<int>(std::lround(uv.x())), static_cast<int>(std::lround(uv.y())))))
         << uv.transpose();
   }
   // Compaction keeps the flags with their Gaussians.

@@ -56,10 +56,9 @@ TEST(RunCli, SyntheticWritesTrajectoryMapAndSummary) {
 TEST(RunCli, BadConfigValueIsRejectedNamingTheField) {
   const fs::path out = fresh_dir("badconfig");
   ASSERT_FALSE(write_file_atomic(out / "bad.yaml", "keyframes:\n  max_interval: 0\n"));
-  const auto r = test::run_cli(
-      "run --source synthetic --frames 3 --config '" + (out / "bad.yaml").string() + "' --out '" +
-          out.string() + "'",
-      true);
+  const auto r = test::run_cli("run --source synthetic --frames 3 --config '" +
+                                   (out / "bad.yaml").string() + "' --out '" + out.string() + "'",
+                               true);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find("keyframes.max_interval"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out / "summary.json"));

@@ -48,7 +48,8 @@ TEST(SlamRunner, AsyncMappingTracksEveryFrameAndMapsKeyframes) {
   int lost = 0;
   std::atomic<int> mapped{0};
   const RunnerStats s = runner.run(
-      stop, [&](const FrameResult& r, const ProcessedFrame&) {
+      stop,
+      [&](const FrameResult& r, const ProcessedFrame&) {
         lost += r.state == TrackingState::kLost ? 1 : 0;
       },
       [&](const MappingResult&) { ++mapped; });
@@ -92,7 +93,8 @@ TEST(SlamRunner, StopFlagAndSkippedFrames) {
       [&](const FrameResult&, const ProcessedFrame&) {
         if (pipeline.map_snapshot() && pipeline.map_snapshot()->size() > 0) stop = true;
       },
-      {}, [&](int64_t, const Error& e) {
+      {},
+      [&](int64_t, const Error& e) {
         ++skips;
         EXPECT_EQ(e.code, ErrorCode::kCorruptImage);
       });
