@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "core/eval/ate.hpp"
 #include "core/pipeline/slam_pipeline.hpp"
 #include "drivers/synthetic/synthetic_source.hpp"
@@ -29,6 +31,8 @@ TEST(Pipeline, ShortSyntheticSequenceStaysUnderAteBound) {
   const Result<AteResult> ate = compute_ate(gt, est, AteConfig{});
   ASSERT_TRUE(ate) << ate.error().to_string();
   // 45 frames = 1.5 s of hand-held motion, processed at 160x120.
+  std::printf("ATE RMSE %.4f m over %zu frames, %d keyframes\n", ate->error_m.rmse, est.size(),
+              keyframes);
   EXPECT_LT(ate->error_m.rmse, 0.01) << "ATE RMSE " << ate->error_m.rmse << " m";
   EXPECT_GE(keyframes, 45 / test::fast_pipeline_config().keyframes.max_interval);
   EXPECT_GT(pipeline.map_snapshot()->size(), 1000u);
