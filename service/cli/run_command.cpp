@@ -130,6 +130,48 @@ Status write_outputs(const RunOptions& o, const RunLog& log, const GaussianMap& 
   return write_file_atomic(o.out_dir / "summary.json", summary.dump(2) + "\n");
 }
 
+/// summary.json: counters, ATE, render quality, timings, memory.
+nlohmann::json make_summary(const RunOptions& o, const std::string& source_name,
+                            const RunnerStats& stats, const RunLog& log, const GaussianMap& map,
+                            const ProcessedFrame& last, double refine_s,
+                            const nlohmann::json& quality) {
+  const double fps = stats.wall_s > 0 ? stats.frames_tracked / stats.wall_s : 0.0;
+  nlohmann::json summary = {
+      {"source", source_name},
+      {"frames", stats.frames_tracked},
+      {"keyframes", stats.keyframes},
+      {"lost_frames", stats.lost_frames},
+      {"wall_s", stats.wall_s},
+      {"fps", fps},
+      {"final_refine_s", refine_s},
+      {"runner", stats_json(stats)},
+      {"ate", ate_json(log.ground_truth, log.estimate)},
+      {"map_size", map.size()},
+      {"peak_rss_mb", peak_rss_mib()},
+      {"processing",
+       {{"width", last.width()}, {"height", last.height()}, {"sync_mapping", o.sync_mapping}}},
+      {"timings_ms",
+       {{"track", timing_json(log.track_ms)},
+        {"prepare", timing_json(log.prepare_ms)},
+        {"render", timing_json(log.render_ms)},
+        {"coarse", timing_json(log.coarse_ms)},
+        {"fine", timing_json(log.fine_ms)},
+        {"map_per_keyframe", timing_json(log.map_ms)}}},
+      {"mapping_iterations_per_keyframe", timing_json(log.map_iterations)},
+  };
+  for (const char* key : {"track", "map_per_keyframe"}) {  // flat keys for the bench table
+    const nlohmann::json t = summary["timings_ms"][key];
+    summary["timings_ms"][std::string(key) + "_median"] =
+        t.is_null() ? nlohmann::json(0.0) : t["median"];
+  }
+  summary["psnr_db"] = quality["psnr_db"];
+  summary["ssim"] = quality["ssim"];
+  summary["psnr_db_valid_depth"] = quality["psnr_db_valid_depth"];
+  summary["ssim_valid_depth"] = quality["ssim_valid_depth"];
+  summary["eval_samples"] = quality["samples"];
+  return summary;
+}
+
 int run_slam(const RunOptions& o) {
   Result<PipelineConfig> config = load_config(o);
   if (!config) {
@@ -177,43 +219,10 @@ int run_slam(const RunOptions& o) {
   const std::shared_ptr<const GaussianMap> map = pipeline.map_snapshot();
   const GaussianMap empty_map;
   const GaussianMap& final_map = map ? *map : empty_map;
-  const double fps = stats.wall_s > 0 ? stats.frames_tracked / stats.wall_s : 0.0;
-  nlohmann::json summary = {
-      {"source", src.info().name},
-      {"frames", stats.frames_tracked},
-      {"keyframes", stats.keyframes},
-      {"lost_frames", stats.lost_frames},
-      {"wall_s", stats.wall_s},
-      {"fps", fps},
-      {"final_refine_s", refine_s},
-      {"runner", stats_json(stats)},
-      {"ate", ate_json(log.ground_truth, log.estimate)},
-      {"map_size", final_map.size()},
-      {"peak_rss_mb", peak_rss_mib()},
-      {"processing",
-       {{"width", pipeline.last_frame().width()},
-        {"height", pipeline.last_frame().height()},
-        {"sync_mapping", o.sync_mapping}}},
-      {"timings_ms",
-       {{"track", timing_json(log.track_ms)},
-        {"prepare", timing_json(log.prepare_ms)},
-        {"render", timing_json(log.render_ms)},
-        {"coarse", timing_json(log.coarse_ms)},
-        {"fine", timing_json(log.fine_ms)},
-        {"map_per_keyframe", timing_json(log.map_ms)}}},
-      {"mapping_iterations_per_keyframe", timing_json(log.map_iterations)},
-  };
-  for (const char* key : {"track", "map_per_keyframe"}) {  // flat keys for the bench table
-    const nlohmann::json t = summary["timings_ms"][key];
-    summary["timings_ms"][std::string(key) + "_median"] =
-        t.is_null() ? nlohmann::json(0.0) : t["median"];
-  }
   const nlohmann::json quality = render_quality_json(final_map, log.samples, config->raster);
-  summary["psnr_db"] = quality["psnr_db"];
-  summary["ssim"] = quality["ssim"];
-  summary["psnr_db_valid_depth"] = quality["psnr_db_valid_depth"];
-  summary["ssim_valid_depth"] = quality["ssim_valid_depth"];
-  summary["eval_samples"] = quality["samples"];
+  const nlohmann::json summary = make_summary(o, src.info().name, stats, log, final_map,
+                                              pipeline.last_frame(), refine_s, quality);
+  const double fps = summary["fps"].get<double>();
   if (auto e = write_outputs(o, log, final_map, summary)) {
     spdlog::error("{}", e->to_string());
     return 1;
