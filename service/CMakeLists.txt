@@ -16,6 +16,15 @@ target_include_directories(splatmap_runtime PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(splatmap_runtime PUBLIC splatmap_core splatmap_drivers
   PRIVATE splatmap_build_flags)
 
+# splatmap_bus: message converters, one file per bus (the transports come with the daemon).
+add_library(splatmap_bus STATIC
+  bus/lcm_convert.cpp
+  bus/dds_convert.cpp
+)
+target_include_directories(splatmap_bus PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(splatmap_bus PUBLIC splatmap_core splatmap_lcm_types splatmap_dds_types
+  PRIVATE splatmap_build_flags)
+
 # splatmap: the CLI.
 add_executable(splatmap
   cli/main.cpp
