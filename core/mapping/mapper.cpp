@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 
+#include "core/common/timing.hpp"
 #include "core/mapping/gaussian_adam.hpp"
 #include "core/mapping/map_expansion.hpp"
 #include "core/mapping/map_pruning.hpp"
@@ -13,15 +14,11 @@
 namespace splatmap {
 namespace {
 
-using Clock = std::chrono::steady_clock;
+using Clock = SteadyClock;
 
 // Processed depth is already range-checked (0 = invalid), so seeding accepts any positive depth.
 constexpr double kSeedMinDepthM = 1e-3;
 constexpr double kSeedMaxDepthM = 1e3;
-
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
 
 /// Pixel ids of the strided grid with phase k: offsets (k mod s, (k / s) mod s), so s^2
 /// consecutive phases cover every pixel once.

@@ -3,14 +3,12 @@
 #include <chrono>
 #include <string>
 
+#include "core/common/timing.hpp"
+
 namespace splatmap {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
+using Clock = SteadyClock;
 
 raster::RasterConfig with_threads(raster::RasterConfig config, int threads) {
   config.num_threads = threads;

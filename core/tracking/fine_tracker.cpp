@@ -8,6 +8,7 @@
 #include <string>
 
 #include "core/common/check.hpp"
+#include "core/common/timing.hpp"
 
 namespace splatmap {
 
@@ -21,11 +22,7 @@ constexpr double kAdamEps = 1e-8;
 /// Loss reported when no render ran or no pixel was usable.
 constexpr double kNoLoss = std::numeric_limits<double>::infinity();
 
-using Clock = std::chrono::steady_clock;
-
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
+using Clock = SteadyClock;
 
 Status bad(const std::string& field, const std::string& bound, double got) {
   return Error{ErrorCode::kInvalidArgument,

@@ -7,14 +7,12 @@
 #include <string>
 #include <vector>
 
+#include "core/common/timing.hpp"
+
 namespace splatmap {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
+using Clock = SteadyClock;
 
 /// The constant-velocity model extrapolates at most this many previous intervals (frame gaps).
 constexpr double kMaxVelocityExtrapolation = 3.0;
