@@ -9,6 +9,7 @@ add_subdirectory(core)
 add_subdirectory(drivers)
 add_subdirectory(idl)
 add_subdirectory(service)
+include(SplatmapInstall)
 
 if(SPLATMAP_BUILD_TESTS)
   enable_testing()

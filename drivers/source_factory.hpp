@@ -17,7 +17,7 @@
 namespace splatmap {
 
 struct SourceConfig {
-  std::string spec = "synthetic";  ///< which source, see above
+  std::string spec = "synthetic";  ///< which source: synthetic, tum:PATH, replica:PATH
   SyntheticConfig synthetic;       ///< used by "synthetic"
   TumConfig tum;                   ///< used by "tum:"
   ReplicaConfig replica;           ///< used by "replica:"

@@ -7,7 +7,7 @@
 find_program(SPLATMAP_LCM_GEN lcm-gen REQUIRED)
 find_program(SPLATMAP_IDLC idlc REQUIRED)
 
-set(_lcm_sources lcm/pose_t.lcm)
+set(_lcm_sources lcm/pose_t.lcm lcm/status_t.lcm lcm/map_chunk_t.lcm lcm/rgbd_frame_t.lcm)
 set(_lcm_out ${CMAKE_CURRENT_BINARY_DIR}/lcm)
 set(_lcm_headers)
 foreach(_src ${_lcm_sources})
@@ -27,7 +27,7 @@ target_include_directories(splatmap_lcm_types SYSTEM INTERFACE ${_lcm_out})
 target_link_libraries(splatmap_lcm_types INTERFACE PkgConfig::LCM)
 
 idlc_generate(TARGET splatmap_dds_types
-  FILES dds/ros_pose.idl
+  FILES dds/ros_pose.idl dds/ros_tf.idl dds/ros_point_cloud.idl dds/splatmap_msgs.idl
   FEATURES case-sensitive
   DEFAULT_EXTENSIBILITY final
   NO_TYPE_INFO)

@@ -15,7 +15,8 @@ function(splatmap_add_test)
   gtest_discover_tests(${T_NAME} PROPERTIES LABELS ${T_LABEL} DISCOVERY_TIMEOUT 60)
 endfunction()
 
-foreach(area core eval map drivers synthetic service raster tracking mapping pipeline bus bench)
+foreach(area core eval map drivers synthetic service raster tracking mapping pipeline bus lcm daemon
+    splatmapd interop deploy bench)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

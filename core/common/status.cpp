@@ -24,6 +24,8 @@ const char* error_code_name(ErrorCode code) {
       return "invalid_argument";
     case ErrorCode::kDeviceGone:
       return "device_gone";
+    case ErrorCode::kIoError:
+      return "io_error";
     case ErrorCode::kCount:
       break;
   }

@@ -22,6 +22,7 @@ enum class ErrorCode {
   kParseError,        ///< malformed text or binary file content
   kInvalidArgument,   ///< a value out of its allowed range
   kDeviceGone,        ///< a live device vanished
+  kIoError,           ///< a write, socket or bus operation failed
   kCount              ///< number of codes (for counters)
 };
 

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "core/common/check.hpp"
+
 namespace splatmap {
 namespace {
 
@@ -55,6 +57,14 @@ Eigen::Vector3d so3_log(const Eigen::Quaterniond& q_in) {
 }
 
 SE3::SE3(const Eigen::Quaterniond& q, const Eigen::Vector3d& t) : q_(q.normalized()), t_(t) {}
+
+SE3 SE3::from_unit_quaternion(const Eigen::Quaterniond& q, const Eigen::Vector3d& t) {
+  SPLATMAP_CHECK(std::abs(q.norm() - 1.0) <= 1e-9, "from_unit_quaternion: q is not unit");
+  SE3 T;
+  T.q_ = q;
+  T.t_ = t;
+  return T;
+}
 
 SE3::SE3(const Eigen::Matrix3d& R, const Eigen::Vector3d& t) : q_(Eigen::Quaterniond(R)), t_(t) {
   q_.normalize();

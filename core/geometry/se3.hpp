@@ -18,6 +18,9 @@ class SE3 {
   explicit SE3(const Eigen::Matrix4d& T);
 
   static SE3 identity() { return SE3(); }
+  /// Like SE3(q, t), but keeps q's coefficients as they are (no renormalisation), so a stored
+  /// rotation reads back bit for bit. q must have unit norm (checked to 1e-9).
+  static SE3 from_unit_quaternion(const Eigen::Quaterniond& q, const Eigen::Vector3d& t);
   /// Exponential map from se(3), xi = (rho, phi).
   static SE3 exp(const Vector6d& xi);
   /// Logarithm to se(3), inverse of exp for rotation angles in [0, pi].

@@ -98,6 +98,12 @@ void Mapper::compact(const std::vector<uint8_t>& keep) {
   adam_->adam.apply_remap(remap);
 }
 
+void Mapper::restore(GaussianMap map) {
+  map_ = std::move(map);
+  window_.clear();
+  adam_->adam.resize(0);  // compact() and expansion grow it again as Gaussians are optimised
+}
+
 int Mapper::iterate(int iterations, double budget_ms, double elapsed_ms, double reserve_ms,
                     bool newest_first, double* first_loss) {
   const Clock::time_point t0 = Clock::now();

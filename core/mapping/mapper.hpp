@@ -102,6 +102,9 @@ class Mapper {
   /// Compaction hook: keeps Gaussians with keep[i] != 0, remapping the optimiser state.
   void compact(const std::vector<uint8_t>& keep);  // keep: [N]
 
+  /// Starts over from a saved map (e.g. a snapshot): empty window, fresh optimiser state.
+  void restore(GaussianMap map);
+
   const GaussianMap& map() const { return map_; }
   const std::deque<Keyframe>& window() const { return window_; }
 

@@ -120,6 +120,17 @@ void SlamPipeline::compact(const std::vector<uint8_t>& keep) {
   publish_map();
 }
 
+void SlamPipeline::resume(GaussianMap map, const SE3& T_w_c, double t_s) {
+  SPLATMAP_CHECK(!initialised_, "SlamPipeline::resume: frames were already tracked");
+  SPLATMAP_CHECK(!map.empty() && !map.validate(), "SlamPipeline::resume: empty or invalid map");
+  initialised_ = true;
+  tracker_.reset(T_w_c, t_s);
+  selector_.force(T_w_c);
+  keyframe_poses_.push_back(T_w_c);
+  mapper_.restore(std::move(map));
+  publish_map();
+}
+
 FrameResult SlamPipeline::process(const RgbdFrame& frame) {
   FrameResult result = track(frame);
   if (std::optional<Keyframe> kf = take_keyframe()) {
@@ -130,8 +141,9 @@ FrameResult SlamPipeline::process(const RgbdFrame& frame) {
   return result;
 }
 
-std::shared_ptr<const GaussianMap> SlamPipeline::map_snapshot() const {
+std::shared_ptr<const GaussianMap> SlamPipeline::map_snapshot(int64_t* version) const {
   const std::lock_guard<std::mutex> lock(map_mutex_);
+  if (version != nullptr) *version = map_version_;
   return published_;
 }
 

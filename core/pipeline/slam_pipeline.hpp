@@ -83,11 +83,17 @@ class SlamPipeline {
   /// Mapping side compaction hook: keeps Gaussians with keep[i] != 0 (optimiser remapped).
   void compact(const std::vector<uint8_t>& keep);
 
+  /// Continues from a saved map and camera pose (the daemon's --resume). Call before the first
+  /// track(): frames are then tracked against `map` from T_w_c instead of initialising a new
+  /// map; the keyframe window starts empty. `map` must validate (checked) and be non-empty.
+  void resume(GaussianMap map, const SE3& T_w_c, double t_s);
+
   /// track() then, for a keyframe, map(); timings.map_ms says how long mapping took.
   FrameResult process(const RgbdFrame& frame);
 
   /// The latest published map (thread-safe); null before the first keyframe is mapped.
-  std::shared_ptr<const GaussianMap> map_snapshot() const;
+  /// `version`, if given, receives its publication count (0 = none yet).
+  std::shared_ptr<const GaussianMap> map_snapshot(int64_t* version = nullptr) const;
   /// The last frame track() prepared (tracking side).
   const ProcessedFrame& last_frame() const { return frame_; }
   const PipelineConfig& config() const { return config_; }

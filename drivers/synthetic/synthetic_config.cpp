@@ -29,6 +29,9 @@ Status SyntheticConfig::validate() const {
                  "synthetic.camera.distortion must be all zero (frames are rendered undistorted)"};
   }
   if (num_frames < 1) return bad("num_frames", ">= 1", num_frames);
+  if (first_frame < 0 || first_frame >= num_frames) {
+    return bad("first_frame", ">= 0 and < num_frames", first_frame);
+  }
   if (!positive(rate_hz)) return bad("rate_hz", "finite and > 0", rate_hz);
   if (num_threads < 1) return bad("num_threads", ">= 1", num_threads);
   if (!positive(disparity_baseline_m)) {

@@ -11,11 +11,12 @@
 namespace splatmap {
 
 struct SyntheticConfig {
-  PinholeCamera camera;        ///< size and intrinsics of rendered frames (no distortion)
-  int num_frames = 300;        ///< frames delivered before kEnd
-  double rate_hz = 30.0;       ///< frame rate, Hz; frame i has t_s = i / rate_hz
-  uint64_t seed = 1;           ///< seed of textures, colours and noise (same seed = same bytes)
-  int num_threads = 2;         ///< threads used to render one frame (parallel_for)
+  PinholeCamera camera;   ///< size and intrinsics of rendered frames (no distortion)
+  int num_frames = 300;   ///< frames delivered before kEnd
+  int first_frame = 0;    ///< index of the first frame delivered (e.g. to continue a stopped run)
+  double rate_hz = 30.0;  ///< frame rate, Hz; frame i has t_s = i / rate_hz
+  uint64_t seed = 1;      ///< seed of textures, colours and noise (same seed = same bytes)
+  int num_threads = 2;    ///< threads used to render one frame (parallel_for)
   bool moving_object = false;  ///< add a person-sized box walking across the room; mask = 255 on it
 
   bool depth_noise = false;         ///< Kinect-like sensor model: axial noise, holes, colour noise

@@ -20,7 +20,8 @@ SyntheticSource::SyntheticSource(const SyntheticConfig& config)
       caster_(config.camera, config.num_threads) {
   info_.name = "synthetic";
   info_.camera = config.camera;
-  info_.num_frames = config.num_frames;
+  info_.num_frames = config.num_frames - config.first_frame;
+  next_index_ = config.first_frame;
   info_.nominal_rate_hz = config.rate_hz;
   info_.has_ground_truth = true;
 }

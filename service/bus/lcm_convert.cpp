@@ -1,10 +1,85 @@
 #include "service/bus/lcm_convert.hpp"
 
+#include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
 
 namespace splatmap::bus {
+namespace {
+
+// rgbd_frame_t.depth is little-endian float32, copied as raw bytes.
+static_assert(std::endian::native == std::endian::little, "LCM depth bytes assume little-endian");
+
+/// Largest |norm - 1| of a recorded ground-truth quaternion (SE3 keeps them unit to ~1e-16).
+constexpr double kUnitQuatTolerance = 1e-9;
+
+using splatmap_lcm::map_chunk_t;
+using splatmap_lcm::rgbd_frame_t;
+
+/// Row-major bytes of an image (any continuity).
+void pack_rows(const cv::Mat& image, std::vector<uint8_t>& out) {
+  const size_t row_bytes = image.cols * image.elemSize();
+  out.resize(row_bytes * image.rows);
+  for (int y = 0; y < image.rows; ++y) {
+    std::memcpy(out.data() + y * row_bytes, image.ptr(y), row_bytes);
+  }
+}
+
+void unpack_rows(const std::vector<uint8_t>& bytes, int rows, int cols, int type, cv::Mat& out) {
+  out.create(rows, cols, type);
+  const size_t row_bytes = cols * out.elemSize();
+  for (int y = 0; y < rows; ++y) std::memcpy(out.ptr(y), bytes.data() + y * row_bytes, row_bytes);
+}
+
+Error size_error(const char* field, int64_t got, int64_t expected) {
+  return Error{ErrorCode::kWrongSize, "rgbd_frame_t." + std::string(field) + " is " +
+                                          std::to_string(got) + " bytes, expected " +
+                                          std::to_string(expected)};
+}
+
+/// Appends `count` Gaussians' values (stride floats each) of `src` from Gaussian `first`.
+void copy_span(std::span<const float> src, size_t first, size_t count, size_t stride, int32_t& n,
+               std::vector<float>& dst) {
+  dst.assign(src.begin() + first * stride, src.begin() + (first + count) * stride);
+  n = static_cast<int32_t>(dst.size());
+}
+
+void paste_span(const std::vector<float>& src, size_t first, size_t stride, std::span<float> dst) {
+  std::copy(src.begin(), src.end(), dst.begin() + first * stride);
+}
+
+Error chunk_error(const map_chunk_t& c, const std::string& what) {
+  return Error{ErrorCode::kParseError, "map_chunk_t version " + std::to_string(c.version) +
+                                           " chunk " + std::to_string(c.chunk_index) + ": " + what};
+}
+
+/// Checks one chunk against its own header.
+Status check_chunk(const map_chunk_t& c) {
+  if (c.sh_degree < 0 || c.sh_degree > kMaxShDegree) return chunk_error(c, "bad sh_degree");
+  if (c.chunk_count < 1 || c.chunk_index < 0 || c.chunk_index >= c.chunk_count) {
+    return chunk_error(c, "chunk_index outside chunk_count");
+  }
+  if (c.count < 0 || c.first_gaussian < 0 || c.total_gaussians < 0 ||
+      int64_t{c.first_gaussian} + c.count > c.total_gaussians) {
+    return chunk_error(c, "Gaussians outside total_gaussians");
+  }
+  const int64_t n = c.count;
+  if (c.n_means != 3 * n || c.n_log_scales != 3 * n || c.n_quats != 4 * n ||
+      c.n_opacity_logits != n || c.n_sh_dc != 3 * n ||
+      c.n_sh_rest != sh_rest_count(c.sh_degree) * n) {
+    return chunk_error(c, "array lengths disagree with count");
+  }
+  return std::nullopt;
+}
+
+}  // namespace
 
 int64_t to_utime(double t_s) { return static_cast<int64_t>(std::llround(t_s * 1e6)); }
+
+double from_utime(int64_t utime) { return static_cast<double>(utime) * 1e-6; }
 
 splatmap_lcm::pose_t to_lcm_pose(double t_s, const SE3& T_w_c) {
   splatmap_lcm::pose_t msg{};
@@ -28,6 +103,208 @@ SE3 from_lcm_pose(const splatmap_lcm::pose_t& msg) {
   const Eigen::Quaterniond q(msg.orientation[0], msg.orientation[1], msg.orientation[2],
                              msg.orientation[3]);
   return SE3(q.normalized(), Eigen::Vector3d(msg.pos[0], msg.pos[1], msg.pos[2]));
+}
+
+splatmap_lcm::status_t to_lcm_status(const StatusMessage& s) {
+  splatmap_lcm::status_t m{};
+  m.utime = to_utime(s.t_s);
+  m.uptime_s = s.uptime_s;
+  m.frame_index = s.frame_index;
+  m.state = static_cast<int8_t>(s.state);
+  m.inlier_ratio = s.quality.inlier_ratio;
+  m.rms_geo_m = s.quality.rms_geo_m;
+  m.rms_photo = s.quality.rms_photo;
+  m.coarse_iterations = s.quality.coarse_iterations;
+  m.fine_iterations = s.quality.fine_iterations;
+  m.fine_loss_initial = s.quality.fine_loss_initial;
+  m.fine_loss_final = s.quality.fine_loss_final;
+  m.fps = s.fps;
+  m.map_size = s.map_size;
+  m.map_version = s.map_version;
+  m.rss_mib = s.rss_mib;
+  m.frames_read = s.frames_read;
+  m.frames_skipped = s.frames_skipped;
+  m.frames_dropped = s.frames_dropped;
+  m.keyframes = s.keyframes;
+  m.keyframes_dropped = s.keyframes_dropped;
+  m.lost_frames = s.lost_frames;
+  m.publish_dropped = s.publish_dropped;
+  m.errors = s.errors;
+  m.source = s.source;
+  m.source_state = s.source_state;
+  return m;
+}
+
+Result<StatusMessage> from_lcm_status(const splatmap_lcm::status_t& m) {
+  if (m.state < 0 || m.state > static_cast<int8_t>(TrackingState::kRecovered)) {
+    return Error{ErrorCode::kParseError,
+                 "status_t.state " + std::to_string(m.state) + " is not a tracking state"};
+  }
+  StatusMessage s;
+  s.t_s = from_utime(m.utime);
+  s.uptime_s = m.uptime_s;
+  s.frame_index = m.frame_index;
+  s.state = static_cast<TrackingState>(m.state);
+  s.quality = {m.inlier_ratio,    m.rms_geo_m,         m.rms_photo,      m.coarse_iterations,
+               m.fine_iterations, m.fine_loss_initial, m.fine_loss_final};
+  s.fps = m.fps;
+  s.map_size = m.map_size;
+  s.map_version = m.map_version;
+  s.rss_mib = m.rss_mib;
+  s.frames_read = m.frames_read;
+  s.frames_skipped = m.frames_skipped;
+  s.frames_dropped = m.frames_dropped;
+  s.keyframes = m.keyframes;
+  s.keyframes_dropped = m.keyframes_dropped;
+  s.lost_frames = m.lost_frames;
+  s.publish_dropped = m.publish_dropped;
+  s.errors = m.errors;
+  s.source = m.source;
+  s.source_state = m.source_state;
+  return s;
+}
+
+Result<rgbd_frame_t> to_lcm_frame(const RgbdFrame& f) {
+  if (auto err = validate_frame(f)) return *err;
+  const int64_t pixels = int64_t{f.width()} * f.height();
+  if (pixels * 4 > std::numeric_limits<int32_t>::max()) {
+    return Error{ErrorCode::kWrongSize, "frame too large for rgbd_frame_t"};
+  }
+  rgbd_frame_t m{};
+  m.utime = to_utime(f.t_s);
+  m.t_s = f.t_s;
+  m.index = f.index;
+  m.width = f.width();
+  m.height = f.height();
+  m.fx = f.camera.fx, m.fy = f.camera.fy, m.cx = f.camera.cx, m.cy = f.camera.cy;
+  std::copy(f.camera.distortion.begin(), f.camera.distortion.end(), m.distortion);
+  pack_rows(f.rgb, m.rgb);
+  pack_rows(f.depth_m, m.depth);
+  if (!f.mask.empty()) pack_rows(f.mask, m.mask);
+  m.rgb_size = static_cast<int32_t>(m.rgb.size());
+  m.depth_size = static_cast<int32_t>(m.depth.size());
+  m.mask_size = static_cast<int32_t>(m.mask.size());
+  m.has_ground_truth = f.T_w_c_gt.has_value();
+  const SE3 gt = f.T_w_c_gt.value_or(SE3());
+  const Eigen::Quaterniond& q = gt.rotation();
+  for (int i = 0; i < 3; ++i) m.gt_position[i] = gt.translation()[i];
+  m.gt_orientation[0] = q.w(), m.gt_orientation[1] = q.x();
+  m.gt_orientation[2] = q.y(), m.gt_orientation[3] = q.z();
+  return m;
+}
+
+Status from_lcm_frame(const rgbd_frame_t& m, RgbdFrame& f) {
+  if (m.width <= 0 || m.height <= 0) {
+    return Error{ErrorCode::kWrongSize,
+                 "rgbd_frame_t size " + std::to_string(m.width) + "x" + std::to_string(m.height)};
+  }
+  const int64_t pixels = int64_t{m.width} * m.height;
+  if (m.rgb_size != 3 * pixels) return size_error("rgb", m.rgb_size, 3 * pixels);
+  if (m.depth_size != 4 * pixels) return size_error("depth", m.depth_size, 4 * pixels);
+  if (m.mask_size != 0 && m.mask_size != pixels) return size_error("mask", m.mask_size, pixels);
+  PinholeCamera camera;
+  camera.fx = m.fx, camera.fy = m.fy, camera.cx = m.cx, camera.cy = m.cy;
+  camera.width = m.width, camera.height = m.height;
+  std::copy(m.distortion, m.distortion + 5, camera.distortion.begin());
+  if (auto err = camera.validate()) return Error{ErrorCode::kParseError, err->detail};
+  if (!std::isfinite(m.t_s)) return Error{ErrorCode::kParseError, "rgbd_frame_t.t_s not finite"};
+  f.index = m.index;
+  f.t_s = m.t_s;
+  f.camera = camera;
+  unpack_rows(m.rgb, m.height, m.width, CV_8UC3, f.rgb);
+  unpack_rows(m.depth, m.height, m.width, CV_32FC1, f.depth_m);
+  if (m.mask_size > 0) {
+    unpack_rows(m.mask, m.height, m.width, CV_8UC1, f.mask);
+  } else {
+    f.mask.release();
+  }
+  f.T_w_c_gt.reset();
+  if (m.has_ground_truth) {
+    const double* q = m.gt_orientation;
+    const Eigen::Quaterniond rotation(q[0], q[1], q[2], q[3]);
+    if (!(std::abs(rotation.norm() - 1.0) <= kUnitQuatTolerance)) {
+      return Error{ErrorCode::kParseError, "rgbd_frame_t.gt_orientation is not a unit quaternion"};
+    }
+    // As recorded, not renormalised: the replayed pose is the source's, bit for bit.
+    f.T_w_c_gt = SE3::from_unit_quaternion(
+        rotation, Eigen::Vector3d(m.gt_position[0], m.gt_position[1], m.gt_position[2]));
+  }
+  return std::nullopt;
+}
+
+int map_chunk_count(size_t num_gaussians, int chunk_gaussians) {
+  SPLATMAP_CHECK(chunk_gaussians >= 1, "map chunks need >= 1 Gaussian each");
+  const size_t per = static_cast<size_t>(chunk_gaussians);
+  return std::max(1, static_cast<int>((num_gaussians + per - 1) / per));
+}
+
+map_chunk_t to_lcm_map_chunk(const MapMessage& msg, int chunk_index, int chunk_gaussians) {
+  SPLATMAP_CHECK(msg.map != nullptr, "to_lcm_map_chunk: null map");
+  const GaussianMap& map = *msg.map;
+  SPLATMAP_CHECK(map.size() <= static_cast<size_t>(std::numeric_limits<int32_t>::max()),
+                 "map too large for map_chunk_t");
+  const int chunks = map_chunk_count(map.size(), chunk_gaussians);
+  SPLATMAP_CHECK(chunk_index >= 0 && chunk_index < chunks, "map chunk index out of range");
+  const size_t first = static_cast<size_t>(chunk_index) * chunk_gaussians;
+  const size_t count =
+      std::min(map.size() - std::min(first, map.size()), static_cast<size_t>(chunk_gaussians));
+  map_chunk_t c{};
+  c.utime = to_utime(msg.t_s);
+  c.version = msg.version;
+  c.chunk_index = chunk_index;
+  c.chunk_count = chunks;
+  c.total_gaussians = static_cast<int32_t>(map.size());
+  c.first_gaussian = static_cast<int32_t>(first);
+  c.sh_degree = static_cast<int8_t>(map.sh_degree());
+  c.count = static_cast<int32_t>(count);
+  copy_span(map.means(), first, count, 3, c.n_means, c.means);
+  copy_span(map.log_scales(), first, count, 3, c.n_log_scales, c.log_scales);
+  copy_span(map.quats(), first, count, 4, c.n_quats, c.quats);
+  copy_span(map.opacity_logits(), first, count, 1, c.n_opacity_logits, c.opacity_logits);
+  copy_span(map.sh_dc(), first, count, 3, c.n_sh_dc, c.sh_dc);
+  copy_span(map.sh_rest(), first, count, map.sh_rest_stride(), c.n_sh_rest, c.sh_rest);
+  return c;
+}
+
+void LcmMapAssembler::start(const map_chunk_t& c) {
+  version_ = c.version;
+  utime_ = c.utime;
+  chunk_count_ = c.chunk_count;
+  total_ = c.total_gaussians;
+  sh_degree_ = c.sh_degree;
+  map_ = std::make_shared<GaussianMap>(sh_degree_);
+  map_->resize(static_cast<size_t>(total_));
+  received_.assign(static_cast<size_t>(chunk_count_), 0);
+  chunks_in_ = 0;
+  gaussians_in_ = 0;
+}
+
+Result<std::optional<MapMessage>> LcmMapAssembler::add(const map_chunk_t& c) {
+  if (auto err = check_chunk(c)) return *err;
+  if (chunk_count_ == 0 || c.version != version_) start(c);
+  if (c.chunk_count != chunk_count_ || c.total_gaussians != total_ || c.sh_degree != sh_degree_ ||
+      c.utime != utime_) {
+    return chunk_error(c, "header disagrees with the version's other chunks");
+  }
+  if (received_[c.chunk_index]) return std::optional<MapMessage>();  // duplicate
+  const size_t first = static_cast<size_t>(c.first_gaussian);
+  paste_span(c.means, first, 3, map_->means());
+  paste_span(c.log_scales, first, 3, map_->log_scales());
+  paste_span(c.quats, first, 4, map_->quats());
+  paste_span(c.opacity_logits, first, 1, map_->opacity_logits());
+  paste_span(c.sh_dc, first, 3, map_->sh_dc());
+  paste_span(c.sh_rest, first, map_->sh_rest_stride(), map_->sh_rest());
+  received_[c.chunk_index] = 1;
+  ++chunks_in_;
+  gaussians_in_ += c.count;
+  if (chunks_in_ < chunk_count_) return std::optional<MapMessage>();
+  chunk_count_ = 0;  // done: the next chunk starts a new collection
+  if (gaussians_in_ != total_) return chunk_error(c, "chunks do not add up to total_gaussians");
+  MapMessage out;
+  out.version = version_;
+  out.t_s = from_utime(utime_);
+  out.map = std::move(map_);
+  return std::optional<MapMessage>(std::move(out));
 }
 
 }  // namespace splatmap::bus

@@ -9,5 +9,6 @@ namespace splatmap::cli {
 void register_eval_commands(CLI::App& app, int& exit_code);   // eval ate|rpe|image
 void register_replay_command(CLI::App& app, int& exit_code);  // replay --source SRC --out DIR
 void register_run_command(CLI::App& app, int& exit_code);     // run --source SRC --out DIR
+void register_record_command(CLI::App& app, int& exit_code);  // record --source SRC --out FILE
 
 }  // namespace splatmap::cli

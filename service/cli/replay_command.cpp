@@ -15,6 +15,7 @@
 #include "core/eval/ate.hpp"
 #include "core/mapping/depth_seeding.hpp"
 #include "drivers/source_factory.hpp"
+#include "service/bus/lcmlog_source.hpp"
 #include "service/cli/commands.hpp"
 #include "service/cli/source_options.hpp"
 #include "service/io/file_io.hpp"
@@ -65,7 +66,7 @@ std::string verify_outputs(const ReplayOptions& o, const Trajectory& gt, const G
 }
 
 int run_replay(const ReplayOptions& o) {
-  auto source = open_source(o.source);
+  auto source = bus::open_any_source(o.source);
   if (!source) {
     spdlog::error("cannot open source: {}", source.error().to_string());
     return 2;

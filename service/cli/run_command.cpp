@@ -16,6 +16,7 @@
 #include "core/eval/image_metrics.hpp"
 #include "core/pipeline/slam_pipeline.hpp"
 #include "drivers/source_factory.hpp"
+#include "service/bus/lcmlog_source.hpp"
 #include "service/cli/commands.hpp"
 #include "service/cli/run_report.hpp"
 #include "service/cli/source_options.hpp"
@@ -178,7 +179,7 @@ int run_slam(const RunOptions& o) {
     spdlog::error("bad config: {}", config.error().detail);
     return 2;
   }
-  auto source = open_source(o.source);
+  auto source = bus::open_any_source(o.source);
   if (!source) {
     spdlog::error("cannot open source: {}", source.error().to_string());
     return 2;

@@ -3,7 +3,7 @@
 namespace splatmap::cli {
 
 void add_source_options(CLI::App& cmd, SourceConfig& c) {
-  cmd.add_option("--source", c.spec, "synthetic | tum:PATH | replica:PATH")->capture_default_str();
+  cmd.add_option("--source", c.spec, "synthetic | tum:PATH | replica:PATH | lcmlog:FILE")->capture_default_str();
   cmd.add_flag("--realtime", c.pacing.real_time, "Replay at the timestamps' pace");
   cmd.add_option("--speed", c.pacing.speed, "Real-time replay speed factor")->capture_default_str();
   // Synthetic scene.

@@ -9,7 +9,8 @@
 //       pyramid_levels: 3
 // Keys absent from a file keep the base value (the struct defaults unless given), so a file may
 // list only what it changes. Every field is listed once, in visit_pipeline_config_fields() below;
-// parsing and printing both walk that table, and a test checks it against the structs' headers.
+// parsing and printing both walk that table (service/config/yaml_fields.hpp), and a test checks
+// it against the structs' headers.
 
 #include <array>
 #include <concepts>
@@ -21,14 +22,11 @@
 
 #include "core/common/status.hpp"
 #include "core/pipeline/slam_pipeline.hpp"
+#include "service/config/yaml_fields.hpp"
 
 namespace splatmap {
 
 /// Fields of the structs that the file does not hold, each with the reason.
-struct UnlistedConfigField {
-  std::string_view name;
-  std::string_view reason;
-};
 inline constexpr std::array<UnlistedConfigField, 1> kUnlistedConfigFields = {{
     {"raster.num_threads", "set per side from tracking_threads and mapping_threads"},
 }};

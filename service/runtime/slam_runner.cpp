@@ -15,7 +15,8 @@ using FramePtr = std::unique_ptr<RgbdFrame>;
 /// Capture loop: reads frames into recycled buffers until the end, max_frames or stop.
 void capture_loop(FrameSource& source, const RunnerConfig& config, const std::atomic<bool>& stop,
                   BoundedQueue<FramePtr>& frames, BoundedQueue<FramePtr>& free_frames,
-                  const SlamRunner::SkipCallback& on_skip, RunnerStats& stats) {
+                  const SlamRunner::SkipCallback& on_skip, RunnerStats& stats,
+                  RunnerCounters& counters) {
   int64_t n = 0;
   while (!stop && (config.max_frames < 0 || stats.frames_read < config.max_frames)) {
     std::optional<FramePtr> slot = free_frames.try_pop();
@@ -25,14 +26,17 @@ void capture_loop(FrameSource& source, const RunnerConfig& config, const std::at
     if (r.status == ReadStatus::kEnd) break;
     if (r.status == ReadStatus::kSkipped) {
       ++stats.frames_skipped;
+      counters.frames_skipped.fetch_add(1);
       if (on_skip) on_skip(n - 1, *r.error);
       free_frames.push_drop_oldest(std::move(frame));
       continue;
     }
     ++stats.frames_read;
+    counters.frames_read.fetch_add(1);
     if (config.drop_frames) {
       if (std::optional<FramePtr> old = frames.push_drop_oldest(std::move(frame))) {
         ++stats.frames_dropped;
+        counters.frames_dropped.fetch_add(1);
         free_frames.push_drop_oldest(std::move(*old));
       }
     } else if (!frames.push_wait(std::move(frame))) {
@@ -62,8 +66,9 @@ RunnerStats SlamRunner::run(const std::atomic<bool>& stop, const ResultCallback&
     }
     if (on_mapped) on_mapped(r);
   };
-  std::thread capture(
-      [&] { capture_loop(source_, config_, stop, frames, free_frames, on_skip, capture_stats); });
+  std::thread capture([&] {
+    capture_loop(source_, config_, stop, frames, free_frames, on_skip, capture_stats, counters_);
+  });
   std::thread mapping;
   if (config_.async_mapping) {
     mapping = std::thread([&] {
@@ -83,6 +88,7 @@ RunnerStats SlamRunner::run(const std::atomic<bool>& stop, const ResultCallback&
         map_one(std::move(*kf));
       } else if (keyframes.push_drop_oldest(std::move(*kf))) {
         ++stats.keyframes_dropped;
+        counters_.keyframes_dropped.fetch_add(1);
       }
     }
     if (on_result) on_result(result, pipeline_.last_frame());

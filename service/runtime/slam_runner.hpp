@@ -38,6 +38,14 @@ struct RunnerStats {
   bool stopped = false;  ///< ended by the stop flag rather than by the source
 };
 
+/// Counts readable while run() is going (for the daemon's status), summed over run() calls.
+struct RunnerCounters {
+  std::atomic<int64_t> frames_read{0};
+  std::atomic<int64_t> frames_skipped{0};
+  std::atomic<int64_t> frames_dropped{0};
+  std::atomic<int64_t> keyframes_dropped{0};
+};
+
 class SlamRunner {
  public:
   /// Called on the tracking thread for every tracked frame (the frame as processed).
@@ -50,6 +58,9 @@ class SlamRunner {
   SlamRunner(SlamPipeline& pipeline, FrameSource& source, const RunnerConfig& config)
       : pipeline_(pipeline), source_(source), config_(config) {}
 
+  /// Live counts; safe to read from any thread during run().
+  const RunnerCounters& counters() const { return counters_; }
+
   /// Runs until the source ends, max_frames, or `stop` becomes true; then maps the keyframes
   /// still queued and returns. Callbacks may be empty.
   RunnerStats run(const std::atomic<bool>& stop, const ResultCallback& on_result,
@@ -59,6 +70,7 @@ class SlamRunner {
   SlamPipeline& pipeline_;
   FrameSource& source_;
   RunnerConfig config_;
+  RunnerCounters counters_;
 };
 
 }  // namespace splatmap

@@ -111,5 +111,45 @@ TEST(Pipeline, ConfigValidationNamesFields) {
   EXPECT_FALSE(PipelineConfig{}.validate());
 }
 
+// --resume: a second pipeline continues from the first one's map and last pose. Its first frame
+// is tracked against that map (no re-initialisation) and the rest of the sequence stays on the
+// ground truth, in the first run's world frame.
+TEST(Pipeline, ResumesFromASavedMapAndPose) {
+  SyntheticSource source = make_source(40);
+  RgbdFrame frame;
+  SE3 T_w_c_last;
+  double t_last = 0.0;
+  std::shared_ptr<const GaussianMap> saved;
+  {
+    SlamPipeline first(test::fast_pipeline_config());
+    for (int i = 0; i < 25; ++i) {
+      ASSERT_EQ(source.next(frame).status, ReadStatus::kFrame);
+      const FrameResult r = first.process(frame);
+      T_w_c_last = r.T_w_c;
+      t_last = r.t_s;
+    }
+    saved = first.map_snapshot();
+  }
+  ASSERT_NE(saved, nullptr);
+  SlamPipeline second(test::fast_pipeline_config());
+  second.resume(*saved, T_w_c_last, t_last);
+  ASSERT_NE(second.map_snapshot(), nullptr);
+  EXPECT_EQ(second.map_snapshot()->size(), saved->size());
+  SE3 T_gt0;
+  {  // the first run's world frame is its frame 0's camera: align ground truth the same way
+    SyntheticSource again = make_source(1);
+    RgbdFrame f0;
+    ASSERT_EQ(again.next(f0).status, ReadStatus::kFrame);
+    T_gt0 = *f0.T_w_c_gt;
+  }
+  while (source.next(frame).status == ReadStatus::kFrame) {
+    const FrameResult r = second.process(frame);
+    ASSERT_NE(r.state, TrackingState::kInitializing) << "frame " << r.index;
+    ASSERT_NE(r.state, TrackingState::kLost) << "frame " << r.index;
+    const SE3 gt_rel = T_gt0.inverse() * *frame.T_w_c_gt;
+    EXPECT_LT((gt_rel.translation() - r.T_w_c.translation()).norm(), 0.02) << "frame " << r.index;
+  }
+}
+
 }  // namespace
 }  // namespace splatmap

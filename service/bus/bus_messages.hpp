@@ -1,0 +1,53 @@
+#pragma once
+// What the daemon publishes, independent of the bus: each bus's converter turns these into its
+// own message types (dds_convert.cpp, lcm_convert.cpp).
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "core/geometry/se3.hpp"
+#include "core/map/gaussian_map.hpp"
+#include "core/tracking/tracker.hpp"
+
+namespace splatmap::bus {
+
+/// One tracked frame's pose (rt/splatmap/pose, rt/tf, SPLATMAP_POSE).
+struct PoseMessage {
+  int64_t frame_index = 0;
+  double t_s = 0.0;  ///< the frame's capture time, seconds (the stamp of every message)
+  SE3 T_w_c;         ///< camera-to-map
+  TrackingState state = TrackingState::kInitializing;
+};
+
+/// Periodic daemon status (splatmap/status, SPLATMAP_STATUS).
+struct StatusMessage {
+  double t_s = 0.0;          ///< capture time of the last tracked frame, seconds
+  double uptime_s = 0.0;     ///< seconds since the daemon started
+  int64_t frame_index = -1;  ///< last tracked frame (-1 = none yet)
+  TrackingState state = TrackingState::kInitializing;
+  TrackingQuality quality;  ///< of the last tracked frame
+  double fps = 0.0;         ///< tracked frames per second over the last status period
+  int64_t map_size = 0;     ///< Gaussians in the latest map
+  int64_t map_version = 0;  ///< publication count of the latest map
+  double rss_mib = 0.0;     ///< resident memory, MiB
+  int64_t frames_read = 0;
+  int64_t frames_skipped = 0;     ///< bad frames skipped by the source (corrupt, missing depth)
+  int64_t frames_dropped = 0;     ///< frames dropped because tracking fell behind
+  int64_t keyframes = 0;
+  int64_t keyframes_dropped = 0;  ///< keyframes dropped because mapping fell behind
+  int64_t lost_frames = 0;
+  int64_t publish_dropped = 0;    ///< messages dropped because a publisher fell behind
+  int64_t errors = 0;             ///< other errors (bus sends, snapshot writes)
+  std::string source;             ///< source name
+  std::string source_state;       ///< "streaming", "ended", "idle", "error"
+};
+
+/// A published map (rt/splatmap/map_points, splatmap/map_snapshot, SPLATMAP_MAP).
+struct MapMessage {
+  int64_t version = 0;  ///< SlamPipeline publication count; increases with every new map
+  double t_s = 0.0;     ///< capture time of the last frame tracked before the snapshot
+  std::shared_ptr<const GaussianMap> map;  ///< never null when published
+};
+
+}  // namespace splatmap::bus

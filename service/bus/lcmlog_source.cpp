@@ -1,0 +1,170 @@
+#include "service/bus/lcmlog_source.hpp"
+
+#include <sys/types.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <lcm/lcm-cpp.hpp>
+
+#include "drivers/dataset/paced_source.hpp"
+#include "service/bus/lcm_convert.hpp"
+
+namespace splatmap::bus {
+namespace {
+
+constexpr char kLcmLogPrefix[] = "lcmlog:";
+
+std::string quoted(const std::filesystem::path& path) { return "'" + path.string() + "'"; }
+
+}  // namespace
+
+LcmLogSource::LcmLogSource(std::filesystem::path path, std::string channel)
+    : path_(std::move(path)),
+      channel_(std::move(channel)),
+      msg_(std::make_unique<splatmap_lcm::rgbd_frame_t>()) {}
+
+LcmLogSource::~LcmLogSource() = default;
+
+Result<std::unique_ptr<LcmLogSource>> LcmLogSource::open(const std::filesystem::path& path,
+                                                         const std::string& channel) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) {
+    return Error{ErrorCode::kMissingFile, "LCM log " + quoted(path) + " does not exist"};
+  }
+  if (std::filesystem::is_directory(path, ec)) {
+    return Error{ErrorCode::kUnreadable, "LCM log " + quoted(path) + " is a directory"};
+  }
+  std::unique_ptr<LcmLogSource> source(new LcmLogSource(path, channel));
+  if (auto err = source->reopen()) return *err;
+  RgbdFrame frames[2];
+  int found = 0;
+  for (ReadResult r; found < 2 && (r = source->read(frames[found])).status != ReadStatus::kEnd;) {
+    if (r.status == ReadStatus::kFrame) ++found;
+  }
+  if (found == 0) {
+    return Error{ErrorCode::kParseError,
+                 "LCM log " + quoted(path) + " holds no valid rgbd_frame_t on channel " + channel};
+  }
+  SourceInfo& info = source->info_;
+  info.name = kLcmLogPrefix + path.string();
+  info.camera = frames[0].camera;
+  info.has_ground_truth = frames[0].T_w_c_gt.has_value();
+  if (found == 2 && frames[1].t_s > frames[0].t_s) {
+    info.nominal_rate_hz = 1.0 / (frames[1].t_s - frames[0].t_s);
+  }
+  if (auto err = source->reopen()) return *err;  // back to the first event
+  return source;
+}
+
+Status LcmLogSource::reopen() {
+  log_ = std::make_unique<lcm::LogFile>(path_.string(), "r");
+  if (log_->good()) return std::nullopt;
+  return Error{ErrorCode::kUnreadable,
+               "cannot read LCM log " + quoted(path_) + ": " + std::strerror(errno)};
+}
+
+ReadResult LcmLogSource::next(RgbdFrame& frame) { return counted(read(frame)); }
+
+ReadResult LcmLogSource::read(RgbdFrame& frame) {
+  for (;;) {
+    const off_t start = ftello(log_->getFilePtr());
+    const lcm::LogEvent* event = log_->readNextEvent();
+    if (event == nullptr) {
+      // The reader gives up on bytes that do not form a whole event; past them it resyncs on
+      // the next event's magic number, so only the end of the file ends the log.
+      std::error_code ec;
+      const uintmax_t size = std::filesystem::file_size(path_, ec);
+      if (ec || start < 0 || static_cast<uintmax_t>(start) >= size) return ReadResult::end();
+      return ReadResult::skipped(
+          Error{ErrorCode::kParseError, "LCM log " + quoted(path_) + ": bytes from offset " +
+                                            std::to_string(start) +
+                                            " are not a whole event (log cut short or corrupt)"});
+    }
+    if (event->channel != channel_) continue;
+    const std::string where =
+        "LCM log " + quoted(path_) + " event " + std::to_string(event->eventnum) + ": ";
+    int used = -1;
+    try {
+      used = msg_->decode(event->data, 0, event->datalen);
+    } catch (const std::exception&) {  // std::vector::resize on a garbage length
+      used = -1;
+    }
+    if (used != event->datalen) {
+      return ReadResult::skipped(
+          Error{ErrorCode::kParseError, where + "not a valid rgbd_frame_t on " + channel_});
+    }
+    if (auto err = from_lcm_frame(*msg_, frame)) {
+      return ReadResult::skipped(Error{err->code, where + err->detail});
+    }
+    return ReadResult::frame();
+  }
+}
+
+LcmLogWriter::LcmLogWriter(std::filesystem::path path, std::string channel)
+    : path_(std::move(path)), channel_(std::move(channel)) {}
+
+LcmLogWriter::~LcmLogWriter() = default;
+
+Result<std::unique_ptr<LcmLogWriter>> LcmLogWriter::open(const std::filesystem::path& path,
+                                                         const std::string& channel) {
+  std::unique_ptr<LcmLogWriter> writer(new LcmLogWriter(path, channel));
+  writer->log_ = std::make_unique<lcm::LogFile>(path.string(), "w");
+  if (!writer->log_->good()) {
+    return Error{ErrorCode::kIoError,
+                 "cannot create LCM log " + quoted(path) + ": " + std::strerror(errno)};
+  }
+  return writer;
+}
+
+Status LcmLogWriter::write(const RgbdFrame& frame) {
+  SPLATMAP_CHECK(log_ != nullptr, "LcmLogWriter::write after close");
+  Result<splatmap_lcm::rgbd_frame_t> msg = to_lcm_frame(frame);
+  if (!msg) return msg.error();
+  const int size = msg->getEncodedSize();
+  buffer_.resize(static_cast<size_t>(size));
+  SPLATMAP_CHECK(msg->encode(buffer_.data(), 0, size) == size, "rgbd_frame_t encode failed");
+  lcm::LogEvent event;
+  event.eventnum = frames_written_;
+  event.timestamp = msg->utime;
+  event.channel = channel_;
+  event.datalen = size;
+  event.data = buffer_.data();
+  if (log_->writeEvent(&event) != 0) {
+    return Error{ErrorCode::kIoError,
+                 "writing LCM log " + quoted(path_) + " failed: " + std::strerror(errno)};
+  }
+  ++frames_written_;
+  return std::nullopt;
+}
+
+Status LcmLogWriter::close() {
+  if (log_ == nullptr) return std::nullopt;
+  std::FILE* file = log_->getFilePtr();
+  const bool ok = std::fflush(file) == 0 && std::ferror(file) == 0;
+  const int flush_errno = errno;
+  log_.reset();
+  if (ok) return std::nullopt;
+  return Error{ErrorCode::kIoError,
+               "writing LCM log " + quoted(path_) + " failed: " + std::strerror(flush_errno)};
+}
+
+Result<std::unique_ptr<FrameSource>> open_any_source(const SourceConfig& config) {
+  const std::string& spec = config.spec;
+  const std::string prefix = kLcmLogPrefix;
+  if (spec.rfind(prefix, 0) != 0) return open_source(config);
+  if (auto err = config.pacing.validate()) return *err;
+  const std::string path = spec.substr(prefix.size());
+  if (path.empty()) {
+    return Error{ErrorCode::kInvalidArgument, "source '" + spec + "' needs a path: lcmlog:FILE"};
+  }
+  Result<std::unique_ptr<LcmLogSource>> log = LcmLogSource::open(path);
+  if (!log) return log.error();
+  std::unique_ptr<FrameSource> source = std::move(log).value();
+  if (config.pacing.real_time) {
+    source = std::make_unique<PacedSource>(std::move(source), config.pacing);
+  }
+  return source;
+}
+
+}  // namespace splatmap::bus

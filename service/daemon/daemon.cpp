@@ -1,0 +1,269 @@
+#include "service/daemon/daemon.hpp"
+
+#include <signal.h>
+#include <spdlog/spdlog.h>
+
+#include <cerrno>
+#include <ctime>
+
+#include "service/bus/lcmlog_source.hpp"
+#include "service/daemon/daemon_state.hpp"
+
+namespace splatmap {
+namespace {
+
+using std::chrono::duration_cast;
+using std::chrono::milliseconds;
+
+milliseconds seconds_ms(double s) { return milliseconds(static_cast<int64_t>(s * 1000.0)); }
+
+sigset_t daemon_signals() {
+  sigset_t set;
+  sigemptyset(&set);
+  for (int sig : {SIGTERM, SIGINT, SIGHUP, SIGUSR1}) sigaddset(&set, sig);
+  return set;
+}
+
+/// Opens one bus; a failure stops the daemon only when the bus is required.
+template <class Bus, class Config>
+bool open_bus(const char* name, const Config& config, std::unique_ptr<Bus>& out) {
+  if (!config.enabled) {
+    spdlog::info("{}: disabled in config", name);
+    return true;
+  }
+  auto bus = Bus::open(config);
+  if (bus) {
+    out = std::move(bus).value();
+    return true;
+  }
+  if (config.required) {
+    spdlog::error("{}: cannot start: {} (required: bus.{}.required is true)", name,
+                  bus.error().to_string(), name);
+    return false;
+  }
+  spdlog::warn("{}: cannot start: {}; running without it", name, bus.error().to_string());
+  return true;
+}
+
+void append_pose(Trajectory& trajectory, const FrameResult& r) {
+  if (trajectory.size() >= kMaxTrajectoryPoses) {
+    trajectory.erase(trajectory.begin(), trajectory.begin() + kMaxTrajectoryPoses / 2);
+  }
+  trajectory.push_back({r.t_s, r.T_w_c});
+}
+
+const char* state_name(TrackingState s) {
+  switch (s) {
+    case TrackingState::kInitializing:
+      return "initializing";
+    case TrackingState::kTracking:
+      return "tracking";
+    case TrackingState::kLost:
+      return "lost";
+    case TrackingState::kRecovered:
+      return "recovered";
+  }
+  return "unknown";
+}
+
+/// Tracking-thread callback: bookkeeping under the lock, then the pose to the publisher.
+void on_frame(Daemon::State& s, const FrameResult& r) {
+  std::optional<TrackingState> previous;
+  {
+    const std::lock_guard<std::mutex> lock(s.mutex);
+    if (s.last) previous = s.last->state;
+    s.last = r;
+    ++s.frames_tracked;
+    s.keyframes += r.is_keyframe ? 1 : 0;
+    s.lost_frames += r.state == TrackingState::kLost ? 1 : 0;
+    append_pose(s.trajectory, r);
+  }
+  s.watchdog.progress();
+  s.publisher->pose(bus::PoseMessage{r.index, r.t_s, r.T_w_c, r.state});
+  const bool lost = r.state == TrackingState::kLost;
+  if (previous && lost != (*previous == TrackingState::kLost)) {
+    spdlog::info("tracking {} at frame {} (inlier ratio {:.2f})", state_name(r.state), r.index,
+                 r.quality.inlier_ratio);
+  }
+}
+
+/// Capture-thread callback: the first skip of each kind is logged, every one is counted.
+void on_skip(Daemon::State& s, int64_t frame_number, const Error& e) {
+  if (!s.skip_logged[static_cast<size_t>(e.code)].exchange(true)) {
+    spdlog::warn("skipping bad frame {}: {} (further {} frames are counted on the status topic)",
+                 frame_number, e.to_string(), error_code_name(e.code));
+  }
+}
+
+/// One pass over a source with a fresh pipeline (the first pass may resume a snapshot).
+void run_pass(Daemon::State& s, std::unique_ptr<FrameSource> source, bool first) {
+  auto pipeline = std::make_unique<SlamPipeline>(s.config.pipeline);
+  if (first && s.resume_from) {
+    const LoadedSnapshot& snap = *s.resume_from;
+    pipeline->resume(snap.map, snap.manifest.last_T_w_c, snap.manifest.t_s);
+  }
+  SlamRunner runner(*pipeline, *source, s.config.runner);
+  {
+    const std::lock_guard<std::mutex> lock(s.mutex);
+    if (s.pipeline) {  // versions continue from the previous pass's
+      int64_t previous = 0;
+      s.pipeline->map_snapshot(&previous);
+      s.version_base += previous;
+    }
+    s.pipeline = std::move(pipeline);
+    s.runner = &runner;
+    s.source_state = "streaming";
+  }
+  const RunnerStats stats = runner.run(
+      s.stop, [&](const FrameResult& r, const ProcessedFrame&) { on_frame(s, r); }, {},
+      [&](int64_t n, const Error& e) { on_skip(s, n, e); });
+  const std::lock_guard<std::mutex> lock(s.mutex);
+  s.runner = nullptr;
+  s.finished.frames_read += stats.frames_read;
+  s.finished.frames_skipped += stats.frames_skipped;
+  s.finished.frames_dropped += stats.frames_dropped;
+  s.finished.keyframes_dropped += stats.keyframes_dropped;
+}
+
+void pipeline_loop(Daemon::State& s) {
+  std::unique_ptr<FrameSource> source = std::move(s.first_source);
+  for (bool first = true; source; first = false) {
+    run_pass(s, std::move(source), first);
+    if (s.stop || s.config.on_source_end != OnSourceEnd::kLoop) break;
+    spdlog::info("source ended; on_source_end is loop: replaying with a fresh map");
+    auto again = bus::open_any_source(s.config.source);
+    if (!again) {
+      spdlog::error("source: cannot reopen for the next loop: {}", again.error().to_string());
+      break;
+    }
+    source = std::move(again).value();
+  }
+  {
+    const std::lock_guard<std::mutex> lock(s.mutex);
+    s.source_state = s.stop ? "stopped" : "ended";
+  }
+  s.pipeline_done = true;
+  pthread_kill(s.main_thread, SIGUSR1);  // wakes the main loop
+}
+
+/// Opens buses, store, source and resume snapshot; returns an exit code on failure.
+std::optional<int> start(Daemon::State& s) {
+  s.store = std::make_unique<SnapshotStore>(s.config.snapshots.state_dir, s.config.snapshots.keep);
+  if (s.options.resume) {
+    auto snap = s.store->load_latest();
+    if (snap) {
+      spdlog::info("resuming from {} (map {} Gaussians, frame {})", snap->dir.string(),
+                   snap->map.size(), snap->manifest.frame_index);
+      s.trajectory = snap->trajectory;
+      s.resume_from = std::move(snap).value();
+    } else {
+      spdlog::warn("--resume: no snapshot to resume from ({}); starting a new map",
+                   snap.error().to_string());
+    }
+  }
+  auto source = bus::open_any_source(s.config.source);
+  if (!source) {
+    const bool config_error = source.error().code == ErrorCode::kInvalidArgument;
+    spdlog::error("source '{}': {}", s.config.source.spec, source.error().to_string());
+    return config_error ? kExitConfig : kExitFailure;
+  }
+  s.first_source = std::move(source).value();
+  s.source_name = s.first_source->info().name;
+  if (!open_bus("dds", s.config.dds, s.dds) || !open_bus("lcm", s.config.lcm, s.lcm)) {
+    return kExitFailure;
+  }
+  std::vector<MessageSink*> sinks;
+  if (s.dds) s.sinks.push_back(std::make_unique<BusSink<bus::DdsBus>>("dds", *s.dds));
+  if (s.lcm) s.sinks.push_back(std::make_unique<BusSink<bus::LcmBus>>("lcm", *s.lcm));
+  for (auto& sink : s.sinks) sinks.push_back(sink.get());
+  s.publisher = std::make_unique<Publisher>(
+      sinks, s.config.publish.pose_queue, [&s](std::string_view sink, const Error& e) {
+        if (!s.bus_error_logged.exchange(true)) {
+          spdlog::warn("{}: send failed: {} (further failures are counted on the status topic)",
+                       sink, e.to_string());
+        }
+      });
+  return std::nullopt;
+}
+
+/// Waits for a signal until `deadline`; returns the signal, or 0 at the deadline.
+int wait_signal(const sigset_t& set, DaemonClock::time_point deadline) {
+  const auto wait = std::max(deadline - DaemonClock::now(), DaemonClock::duration::zero());
+  const auto ns = duration_cast<std::chrono::nanoseconds>(wait).count();
+  timespec timeout{static_cast<time_t>(ns / 1000000000), static_cast<long>(ns % 1000000000)};
+  const int sig = sigtimedwait(&set, nullptr, &timeout);
+  return sig > 0 ? sig : 0;  // EAGAIN: deadline; EINTR: another signal, loop again
+}
+
+/// Stop: the pipeline maps what is queued, then the final map and snapshot go out.
+void shut_down(Daemon::State& s) {
+  s.stop = true;
+  if (s.pipeline_thread.joinable()) s.pipeline_thread.join();
+  publish_map(s);
+  if (s.config.snapshots.on_shutdown) write_snapshot(s, /*force=*/true);
+  publish_status(s);
+  s.publisher->stop();
+}
+
+}  // namespace
+
+void block_daemon_signals() {
+  const sigset_t set = daemon_signals();
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+}
+
+Daemon::State::State(DaemonConfig c, DaemonOptions o)
+    : config(std::move(c)),
+      options(std::move(o)),
+      watchdog(seconds_ms(config.publish.stall_timeout_s)) {}
+
+Daemon::Daemon(DaemonConfig config, DaemonOptions options)
+    : state_(std::make_unique<State>(std::move(config), std::move(options))) {}
+
+Daemon::~Daemon() {
+  State& s = *state_;
+  s.stop = true;
+  if (s.pipeline_thread.joinable()) s.pipeline_thread.join();
+}
+
+int Daemon::run() {
+  State& s = *state_;
+  if (const std::optional<int> failed = start(s)) return *failed;
+  s.main_thread = pthread_self();
+  s.watchdog.progress();
+  s.pipeline_thread = std::thread([&s] { pipeline_loop(s); });
+  s.notifier.ready();
+  spdlog::info("ready: source {}, dds {}, lcm {}, state dir {}", s.source_name,
+               s.dds ? "on" : "off", s.lcm ? "on" : "off", s.config.snapshots.state_dir);
+  const sigset_t set = daemon_signals();
+  DaemonClock::time_point next = run_due_tasks(s, DaemonClock::now());
+  for (;;) {
+    const int sig = wait_signal(set, next);
+    if (sig == SIGTERM || sig == SIGINT) {
+      spdlog::info("{}: stopping", sig == SIGTERM ? "SIGTERM" : "SIGINT");
+      break;
+    }
+    if (sig == SIGHUP) reload_config(s);
+    if (sig == SIGUSR1 && s.pipeline_done) {
+      if (s.stop || s.config.on_source_end != OnSourceEnd::kIdle) {
+        spdlog::info("source ended: stopping (on_source_end: exit)");
+        break;
+      }
+      s.watchdog.set_idle(true);
+      {
+        const std::lock_guard<std::mutex> lock(s.mutex);
+        s.source_state = "idle";
+      }
+      publish_map(s);  // the final map, latched for late joiners, and on disk
+      write_snapshot(s, /*force=*/false);
+      spdlog::info("source ended: serving the last map until stopped (on_source_end: idle)");
+    }
+    next = run_due_tasks(s, DaemonClock::now());
+  }
+  s.notifier.stopping();
+  shut_down(s);
+  spdlog::info("stopped");
+  return kExitOk;
+}
+
+}  // namespace splatmap

@@ -1,0 +1,95 @@
+#pragma once
+// Daemon internals shared by daemon.cpp (lifecycle, pipeline thread) and daemon_tasks.cpp (the
+// main thread's periodic work). Not part of the daemon's interface.
+
+#include <pthread.h>
+
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "service/bus/dds_bus.hpp"
+#include "service/bus/lcm_bus.hpp"
+#include "service/daemon/daemon.hpp"
+#include "service/daemon/publisher.hpp"
+#include "service/daemon/snapshot_store.hpp"
+#include "service/daemon/systemd_notify.hpp"
+
+namespace splatmap {
+
+using DaemonClock = std::chrono::steady_clock;
+
+/// Poses kept for snapshots: the most recent ones (at 30 Hz about 2.4 hours); older ones are
+/// dropped in halves so the trajectory's memory stays bounded on a long run.
+inline constexpr size_t kMaxTrajectoryPoses = size_t{1} << 18;
+
+struct Daemon::State {
+  State(DaemonConfig c, DaemonOptions o);
+
+  DaemonConfig config;
+  DaemonOptions options;
+  SystemdNotifier notifier;
+  ProgressWatchdog watchdog;
+  DaemonClock::time_point started = DaemonClock::now();
+
+  std::unique_ptr<bus::DdsBus> dds;
+  std::unique_ptr<bus::LcmBus> lcm;
+  std::vector<std::unique_ptr<MessageSink>> sinks;
+  std::unique_ptr<Publisher> publisher;
+  std::unique_ptr<SnapshotStore> store;
+  std::unique_ptr<FrameSource> first_source;  // opened before READY, used by the first pass
+  std::optional<LoadedSnapshot> resume_from;
+
+  pthread_t main_thread{};
+  std::thread pipeline_thread;
+  std::atomic<bool> stop{false};
+  std::atomic<bool> pipeline_done{false};
+  std::array<std::atomic<bool>, static_cast<size_t>(ErrorCode::kCount)> skip_logged{};
+  std::atomic<bool> bus_error_logged{false};
+
+  // Written by the pipeline thread, read by the main thread; guarded by `mutex`.
+  std::mutex mutex;
+  std::unique_ptr<SlamPipeline> pipeline;  // the current pass's (kept after the last pass)
+  const SlamRunner* runner = nullptr;      // the current pass's, null between passes
+  RunnerStats finished;                    // counts of the passes that ended
+  std::string source_name;
+  std::string source_state = "starting";
+  std::optional<FrameResult> last;
+  int64_t frames_tracked = 0;
+  int64_t keyframes = 0;
+  int64_t lost_frames = 0;
+  int64_t version_base = 0;  // map versions of earlier passes, so versions keep increasing
+  Trajectory trajectory;
+
+  // Main thread only.
+  int64_t errors = 0;  // snapshot writes that failed
+  int64_t status_frames = 0;
+  DaemonClock::time_point status_time = started;
+  int64_t published_version = 0;
+  int64_t snapshot_version = 0;
+  DaemonClock::time_point next_status;
+  DaemonClock::time_point next_map;
+  DaemonClock::time_point next_snapshot;
+  DaemonClock::time_point next_watchdog;
+};
+
+// daemon_tasks.cpp: the main thread's work.
+bus::StatusMessage make_status(Daemon::State& s);
+void publish_status(Daemon::State& s);
+/// Publishes the current map if it changed since the last publication.
+void publish_map(Daemon::State& s);
+/// Writes a snapshot if the map changed since the last one (or `force` and there is a map).
+void write_snapshot(Daemon::State& s, bool force);
+/// Re-reads the config file (SIGHUP) and applies what can change while running.
+void reload_config(Daemon::State& s);
+/// Runs the periodic tasks that are due; returns the time of the next one.
+DaemonClock::time_point run_due_tasks(Daemon::State& s, DaemonClock::time_point now);
+double resident_mib();
+
+}  // namespace splatmap

@@ -1,0 +1,234 @@
+// The daemon main thread's periodic work: status, map publication, snapshots, the watchdog and
+// SIGHUP reloads.
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <fstream>
+#include <string>
+
+#include "service/config/daemon_config_file.hpp"
+#include "service/daemon/daemon_state.hpp"
+
+namespace splatmap {
+namespace {
+
+std::chrono::milliseconds period(double s) {
+  return std::chrono::milliseconds(static_cast<int64_t>(s * 1000.0));
+}
+
+const char* state_text(TrackingState s) {
+  switch (s) {
+    case TrackingState::kInitializing:
+      return "initializing";
+    case TrackingState::kTracking:
+      return "tracking";
+    case TrackingState::kLost:
+      return "lost";
+    case TrackingState::kRecovered:
+      return "recovered";
+  }
+  return "unknown";
+}
+
+/// The current map and its daemon-wide version (null before the first keyframe is mapped).
+std::shared_ptr<const GaussianMap> current_map(Daemon::State& s, int64_t& version) {
+  const std::lock_guard<std::mutex> lock(s.mutex);
+  if (!s.pipeline) return nullptr;
+  int64_t v = 0;
+  std::shared_ptr<const GaussianMap> map = s.pipeline->map_snapshot(&v);
+  version = s.version_base + v;
+  return map;
+}
+
+void feed_watchdog(Daemon::State& s, DaemonClock::time_point now) {
+  static bool stall_logged = false;  // main thread only
+  if (s.watchdog.healthy(now)) {
+    s.notifier.watchdog();
+    stall_logged = false;
+  } else if (!stall_logged) {
+    stall_logged = true;
+    spdlog::error("pipeline made no progress for {:.0f} s: not feeding the systemd watchdog",
+                  s.config.publish.stall_timeout_s);
+  }
+}
+
+}  // namespace
+
+double resident_mib() {
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line)) {
+    if (line.rfind("VmRSS:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;  // kB
+  }
+  return 0.0;
+}
+
+bus::StatusMessage make_status(Daemon::State& s) {
+  bus::StatusMessage m;
+  const auto now = DaemonClock::now();
+  m.uptime_s = std::chrono::duration<double>(now - s.started).count();
+  m.rss_mib = resident_mib();
+  const std::lock_guard<std::mutex> lock(s.mutex);
+  if (s.last) {
+    m.t_s = s.last->t_s;
+    m.frame_index = s.last->index;
+    m.state = s.last->state;
+    m.quality = s.last->quality;
+    m.map_size = s.last->map_size;
+  }
+  if (s.pipeline) {
+    int64_t v = 0;
+    if (auto map = s.pipeline->map_snapshot(&v)) m.map_size = static_cast<int64_t>(map->size());
+    m.map_version = s.version_base + v;
+  }
+  const double dt = std::chrono::duration<double>(now - s.status_time).count();
+  m.fps = dt > 0.0 ? static_cast<double>(s.frames_tracked - s.status_frames) / dt : 0.0;
+  s.status_frames = s.frames_tracked;
+  s.status_time = now;
+  m.frames_read = s.finished.frames_read;
+  m.frames_skipped = s.finished.frames_skipped;
+  m.frames_dropped = s.finished.frames_dropped;
+  m.keyframes_dropped = s.finished.keyframes_dropped;
+  if (s.runner) {
+    const RunnerCounters& c = s.runner->counters();
+    m.frames_read += c.frames_read.load();
+    m.frames_skipped += c.frames_skipped.load();
+    m.frames_dropped += c.frames_dropped.load();
+    m.keyframes_dropped += c.keyframes_dropped.load();
+  }
+  m.keyframes = s.keyframes;
+  m.lost_frames = s.lost_frames;
+  m.publish_dropped = s.publisher ? s.publisher->dropped() : 0;
+  m.errors = s.errors + (s.publisher ? s.publisher->errors() : 0);
+  m.source = s.source_name;
+  m.source_state = s.source_state;
+  return m;
+}
+
+void publish_status(Daemon::State& s) {
+  const bus::StatusMessage m = make_status(s);
+  s.publisher->status(m);
+  spdlog::info(
+      "status: frame {} {} {:.1f} fps | map {} Gaussians v{} | rss {:.0f} MiB | dropped {} "
+      "frames, {} keyframes, {} messages | skipped {} | errors {} | source {}",
+      m.frame_index, state_text(m.state), m.fps, m.map_size, m.map_version, m.rss_mib,
+      m.frames_dropped, m.keyframes_dropped, m.publish_dropped, m.frames_skipped, m.errors,
+      m.source_state);
+  s.notifier.status(fmt::format("{} {:.1f} fps, map {} Gaussians, {:.0f} MiB", state_text(m.state),
+                                m.fps, m.map_size, m.rss_mib));
+}
+
+void publish_map(Daemon::State& s) {
+  int64_t version = 0;
+  std::shared_ptr<const GaussianMap> map = current_map(s, version);
+  if (!map || version == s.published_version) return;
+  double t_s = 0.0;
+  {
+    const std::lock_guard<std::mutex> lock(s.mutex);
+    if (s.last) t_s = s.last->t_s;
+  }
+  s.publisher->map(bus::MapMessage{version, t_s, std::move(map)});
+  s.published_version = version;
+}
+
+void write_snapshot(Daemon::State& s, bool force) {
+  int64_t version = 0;
+  const std::shared_ptr<const GaussianMap> map = current_map(s, version);
+  if (!map || (!force && version == s.snapshot_version)) return;
+  SnapshotManifest manifest;
+  Trajectory trajectory;
+  {
+    const std::lock_guard<std::mutex> lock(s.mutex);
+    trajectory = s.trajectory;
+    if (s.last) {
+      manifest.frame_index = s.last->index;
+      manifest.t_s = s.last->t_s;
+      manifest.last_T_w_c = s.last->T_w_c;
+    } else if (s.resume_from) {  // resumed, nothing tracked since: keep the resumed pose
+      manifest.frame_index = s.resume_from->manifest.frame_index;
+      manifest.t_s = s.resume_from->manifest.t_s;
+      manifest.last_T_w_c = s.resume_from->manifest.last_T_w_c;
+    }
+    manifest.source = s.source_name;
+  }
+  manifest.map_version = version;
+  manifest.map_size = static_cast<int64_t>(map->size());
+  const auto written = s.store->write(*map, trajectory, manifest);
+  if (!written) {
+    ++s.errors;
+    spdlog::error("snapshot: {}", written.error().to_string());
+    return;
+  }
+  s.snapshot_version = version;
+  spdlog::info("snapshot {} ({} Gaussians, {} poses)", written->string(), map->size(),
+               trajectory.size());
+}
+
+void reload_config(Daemon::State& s) {
+  s.notifier.reloading();
+  if (s.options.config_path.empty()) {
+    spdlog::info("SIGHUP: no --config file to reload");
+    s.notifier.ready();
+    return;
+  }
+  auto loaded = load_daemon_config_file(s.options.config_path);
+  if (!loaded) {
+    spdlog::error("SIGHUP: reload failed, keeping the running config: {}",
+                  loaded.error().to_string());
+    s.notifier.ready();
+    return;
+  }
+  DaemonConfig next = std::move(loaded).value();
+  next.source.spec = s.config.source.spec;  // --source overrides survive a reload
+  DaemonConfig applied = s.config;          // the reloadable keys:
+  applied.logging.level = next.logging.level;
+  applied.logging.status_period_s = next.logging.status_period_s;
+  applied.publish.map_period_s = next.publish.map_period_s;
+  applied.snapshots.period_s = next.snapshots.period_s;
+  applied.snapshots.keep = next.snapshots.keep;
+  if (format_daemon_config(applied) != format_daemon_config(next)) {
+    spdlog::warn(
+        "SIGHUP: changes to keys other than logging.level, logging.status_period_s, "
+        "publish.map_period_s, snapshots.period_s and snapshots.keep need a restart");
+  }
+  s.config = applied;
+  spdlog::set_level(spdlog::level::from_str(applied.logging.level));
+  s.store = std::make_unique<SnapshotStore>(applied.snapshots.state_dir, applied.snapshots.keep);
+  const auto now = DaemonClock::now();
+  s.next_status = now + period(applied.logging.status_period_s);
+  s.next_map = now + period(applied.publish.map_period_s);
+  s.next_snapshot = now + period(applied.snapshots.period_s);
+  spdlog::info("SIGHUP: reloaded {}", s.options.config_path.string());
+  s.notifier.ready();
+}
+
+DaemonClock::time_point run_due_tasks(Daemon::State& s, DaemonClock::time_point now) {
+  if (now >= s.next_status) {
+    publish_status(s);
+    s.next_status = now + period(s.config.logging.status_period_s);
+  }
+  if (now >= s.next_map) {
+    publish_map(s);
+    s.next_map = now + period(s.config.publish.map_period_s);
+  }
+  DaemonClock::time_point next = std::min(s.next_status, s.next_map);
+  if (s.config.snapshots.period_s > 0.0) {
+    if (now >= s.next_snapshot) {
+      if (s.next_snapshot != DaemonClock::time_point{}) write_snapshot(s, /*force=*/false);
+      s.next_snapshot = now + period(s.config.snapshots.period_s);
+    }
+    next = std::min(next, s.next_snapshot);
+  }
+  const auto watchdog = s.notifier.watchdog_timeout();
+  if (watchdog.count() > 0) {
+    if (now >= s.next_watchdog) {
+      feed_watchdog(s, now);
+      s.next_watchdog = now + std::chrono::duration_cast<DaemonClock::duration>(watchdog) / 3;
+    }
+    next = std::min(next, s.next_watchdog);
+  }
+  return next;
+}
+
+}  // namespace splatmap

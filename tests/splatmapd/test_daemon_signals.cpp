@@ -1,0 +1,173 @@
+// splatmapd under systemd's protocols and signals: READY/RELOADING/STOPPING on a fake notify
+// socket, SIGTERM mid-run leaves a complete snapshot, SIGHUP reloads (and survives a bad file),
+// the watchdog is fed only while frames arrive, and --resume continues from the snapshot.
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "core/trajectory/trajectory.hpp"
+#include "service/io/map_file.hpp"
+#include "tests/splatmapd/daemon_fixture.hpp"
+#include "tests/splatmapd/notify_socket.hpp"
+
+namespace splatmap::test {
+namespace {
+
+using namespace std::chrono_literals;
+
+class DaemonSignals : public DaemonTest {
+ protected:
+  nlohmann::json latest_manifest() const {
+    const auto snaps = state_dir() / "snapshots";
+    std::string name = read_text(snaps / "latest");
+    while (!name.empty() && (name.back() == '\n' || name.back() == ' ')) name.pop_back();
+    return nlohmann::json::parse(read_text(snaps / name / "manifest.json"));
+  }
+  std::filesystem::path latest_dir() const {
+    const auto snaps = state_dir() / "snapshots";
+    std::string name = read_text(snaps / "latest");
+    while (!name.empty() && (name.back() == '\n' || name.back() == ' ')) name.pop_back();
+    return snaps / name;
+  }
+};
+
+TEST_F(DaemonSignals, SigtermMidRunLeavesACompleteSnapshot) {
+  Settings s = base_settings();
+  s["source.synthetic.num_frames"] = "600";  // 20 s at real time: SIGTERM comes long before
+  s["source.pacing.real_time"] = "true";
+  s["snapshots.period_s"] = "100";  // only the shutdown snapshot
+  NotifySocket notify(dir_ / "notify.sock");
+  auto daemon = start_daemon({"--config", write_config(s).string()}, {notify.env()});
+  ASSERT_TRUE(eventually([&] { return log_text().find("frame 2") != std::string::npos; }, 60s))
+      << log_text();
+  ASSERT_TRUE(eventually([&] { return !notify.matching("READY=1").empty(); }, 5s));
+  daemon->signal(SIGTERM);
+  const auto code = daemon->wait_for(60s);
+  ASSERT_TRUE(code) << "did not stop after SIGTERM\n" << log_text();
+  EXPECT_EQ(*code, 0) << log_text();
+  EXPECT_FALSE(notify.matching("STOPPING=1").empty());
+  const nlohmann::json manifest = latest_manifest();
+  EXPECT_LT(manifest["frame_index"].get<int64_t>(), 599) << "the source ran to its end";
+  const auto map = read_ply_file(latest_dir() / "map.ply");
+  ASSERT_TRUE(map) << map.error().to_string();
+  EXPECT_EQ(static_cast<int64_t>(map->size()), manifest["map_size"].get<int64_t>());
+  EXPECT_GT(map->size(), 0u);
+}
+
+TEST_F(DaemonSignals, SighupReloadsAndSurvivesABadFile) {
+  Settings s = base_settings();
+  s["on_source_end"] = "idle";
+  const auto config = write_config(s);
+  NotifySocket notify(dir_ / "notify.sock");
+  auto daemon = start_daemon({"--config", config.string()}, {notify.env()});
+  ASSERT_TRUE(
+      eventually([&] { return log_text().find("serving the last map") != std::string::npos; }, 60s))
+      << log_text();
+  s["logging.level"] = "debug";
+  s["snapshots.keep"] = "5";
+  s["pipeline.mapping.window_size"] = "4";  // not reloadable: reported
+  write_config(s);
+  daemon->signal(SIGHUP);
+  ASSERT_TRUE(
+      eventually([&] { return log_text().find("SIGHUP: reloaded") != std::string::npos; }, 10s))
+      << log_text();
+  EXPECT_NE(log_text().find("need a restart"), std::string::npos) << log_text();
+  std::ofstream(config) << "logging:\n  level: [not, a, level]\n";
+  daemon->signal(SIGHUP);
+  ASSERT_TRUE(
+      eventually([&] { return log_text().find("reload failed") != std::string::npos; }, 10s))
+      << log_text();
+  EXPECT_TRUE(daemon->running());
+  daemon->signal(SIGTERM);
+  const auto code = daemon->wait_for(30s);
+  ASSERT_TRUE(code) << log_text();
+  EXPECT_EQ(*code, 0) << log_text();
+  // systemd's sequence: READY, then RELOADING + READY per SIGHUP, then STOPPING.
+  std::vector<std::string> kinds;
+  for (const auto& m : notify.messages()) {
+    for (const char* k : {"READY=1", "RELOADING=1", "STOPPING=1"}) {
+      if (m.text.find(k) != std::string::npos) kinds.push_back(k);
+    }
+  }
+  const std::vector<std::string> expected = {"READY=1",     "RELOADING=1", "READY=1",
+                                             "RELOADING=1", "READY=1",     "STOPPING=1"};
+  EXPECT_EQ(kinds, expected);
+  EXPECT_FALSE(notify.matching("STATUS=").empty());
+}
+
+// Frames 1.5 s apart with a 0.5 s stall timeout: the watchdog (every 1/3 of 0.3 s) is fed
+// right after each frame and not in the gaps between them.
+TEST_F(DaemonSignals, WatchdogIsFedOnlyWhileFramesArrive) {
+  Settings s = base_settings();
+  s["source.synthetic.num_frames"] = "4";
+  s["source.pacing.real_time"] = "true";
+  s["source.pacing.speed"] = "0.022";  // 30 Hz stamps played about 1.5 s apart
+  s["publish.stall_timeout_s"] = "0.5";
+  NotifySocket notify(dir_ / "notify.sock");
+  const int code = run_daemon({"--config", write_config(s).string()},
+                              {notify.env(), "WATCHDOG_USEC=300000", "WATCHDOG_PID=$PID"});
+  EXPECT_EQ(code, 0) << log_text();
+  const auto feeds = notify.matching("WATCHDOG=1");
+  ASSERT_GE(feeds.size(), 2u) << log_text();
+  double longest_gap_s = 0.0;
+  for (size_t i = 1; i < feeds.size(); ++i) {
+    longest_gap_s =
+        std::max(longest_gap_s, std::chrono::duration<double>(feeds[i].t - feeds[i - 1].t).count());
+  }
+  EXPECT_GT(longest_gap_s, 0.8) << "fed while stalled";
+  EXPECT_NE(log_text().find("not feeding the systemd watchdog"), std::string::npos) << log_text();
+
+  // The same at full speed: fed throughout.
+  s["source.pacing.speed"] = "1.0";
+  s["source.synthetic.num_frames"] = "60";
+  NotifySocket steady(dir_ / "notify2.sock");
+  EXPECT_EQ(run_daemon({"--config", write_config(s).string()},
+                       {steady.env(), "WATCHDOG_USEC=300000", "WATCHDOG_PID=$PID"}),
+            0);
+  const auto fed = steady.matching("WATCHDOG=1");
+  ASSERT_GE(fed.size(), 5u);
+  for (size_t i = 1; i < fed.size(); ++i) {
+    EXPECT_LT(std::chrono::duration<double>(fed[i].t - fed[i - 1].t).count(), 0.6) << i;
+  }
+}
+
+// Stopped after frame 19 and resumed on frames 20..39 (the synthetic camera continues where it
+// stopped, as a robot restarted in place): the resumed run tracks against the saved map from the
+// saved pose, so its poses stay in the first run's world frame and match an uninterrupted run.
+TEST_F(DaemonSignals, ResumeContinuesFromTheLatestSnapshot) {
+  Settings s = base_settings();
+  s["runner.max_frames"] = "20";
+  ASSERT_EQ(run_daemon({"--config", write_config(s).string()}), 0) << log_text();
+  const nlohmann::json first = latest_manifest();
+  ASSERT_EQ(first["frame_index"].get<int64_t>(), 19);
+  s.erase("runner.max_frames");
+  s["source.synthetic.first_frame"] = "20";
+  ASSERT_EQ(run_daemon({"--config", write_config(s).string(), "--resume"}), 0) << log_text();
+  EXPECT_NE(log_text().find("resuming from"), std::string::npos) << log_text();
+  const nlohmann::json second = latest_manifest();
+  EXPECT_GT(second["sequence"].get<int64_t>(), first["sequence"].get<int64_t>());
+  const auto resumed = parse_tum_trajectory(read_text(latest_dir() / "trajectory.txt"));
+  ASSERT_TRUE(resumed) << resumed.error().to_string();
+  ASSERT_EQ(resumed->size(), 40u) << "the resumed trajectory continues the saved one";
+
+  Settings whole = base_settings();  // the reference: frames 0..39 in one run
+  whole["snapshots.state_dir"] = "'" + (dir_ / "whole").string() + "'";
+  ASSERT_EQ(run_daemon({"--config", write_config(whole).string()}), 0) << log_text();
+  std::string name = read_text(dir_ / "whole" / "snapshots" / "latest");
+  while (!name.empty() && std::isspace(static_cast<unsigned char>(name.back()))) name.pop_back();
+  const auto reference =
+      parse_tum_trajectory(read_text(dir_ / "whole" / "snapshots" / name / "trajectory.txt"));
+  ASSERT_TRUE(reference && reference->size() == 40u);
+  for (size_t i = 20; i < 40; ++i) {
+    const double dt =
+        ((*resumed)[i].T_w_c.translation() - (*reference)[i].T_w_c.translation()).norm();
+    EXPECT_LT(dt, 0.02) << "frame " << i << " is " << dt << " m from the uninterrupted run";
+  }
+  // Not re-initialised: frame 20 starts near frame 19, not at the identity.
+  EXPECT_LT(((*resumed)[20].T_w_c.translation() - (*resumed)[19].T_w_c.translation()).norm(), 0.03);
+  EXPECT_GT((*resumed)[20].T_w_c.translation().norm(), 0.05);
+}
+
+}  // namespace
+}  // namespace splatmap::test

@@ -1,0 +1,99 @@
+#pragma once
+// A child process for tests that run the daemon and bus clients: fork + execv, output to a log
+// file, signals, and a bounded wait. The child is killed if the test ends while it runs.
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace splatmap::test {
+
+inline std::string read_text(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+class ChildProcess {
+ public:
+  /// Starts argv[0] with argv; `env` ("NAME=value") is added to this process's environment, and
+  /// "NAME=$PID" is replaced by the child's own pid (e.g. WATCHDOG_PID). stdout and stderr go
+  /// to `log`.
+  ChildProcess(const std::vector<std::string>& argv, const std::vector<std::string>& env,
+               const std::filesystem::path& log) {
+    pid_ = fork();
+    if (pid_ != 0) return;
+    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, 1);
+    dup2(fd, 2);
+    for (const std::string& e : env) {
+      const size_t eq = e.find('=');
+      std::string value = e.substr(eq + 1);
+      if (value == "$PID") value = std::to_string(getpid());
+      setenv(e.substr(0, eq).c_str(), value.c_str(), 1);
+    }
+    std::vector<char*> args;
+    for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    execv(args[0], args.data());
+    _exit(127);
+  }
+  ~ChildProcess() {
+    if (running()) {
+      kill(pid_, SIGKILL);
+      wait_for(std::chrono::seconds(5));
+    }
+  }
+  ChildProcess(const ChildProcess&) = delete;
+  ChildProcess& operator=(const ChildProcess&) = delete;
+
+  pid_t pid() const { return pid_; }
+  bool running() const { return pid_ > 0 && !exit_code_; }
+  void signal(int sig) const {
+    if (pid_ > 0) kill(pid_, sig);
+  }
+
+  /// The exit code (128 + signal if killed by one), or nullopt if still running at the deadline.
+  std::optional<int> wait_for(std::chrono::milliseconds timeout) {
+    if (exit_code_) return exit_code_;
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    for (;;) {  // waitpid has no timeout: poll it at 10 ms (tests only)
+      int status = 0;
+      if (waitpid(pid_, &status, WNOHANG) == pid_) {
+        exit_code_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+        return exit_code_;
+      }
+      if (std::chrono::steady_clock::now() > deadline) return std::nullopt;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
+
+ private:
+  pid_t pid_ = -1;
+  std::optional<int> exit_code_;
+};
+
+/// Waits until pred() is true or the timeout passes (polls at 20 ms); returns pred().
+template <class Pred>
+bool eventually(Pred pred, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!pred()) {
+    if (std::chrono::steady_clock::now() > deadline) return pred();
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return true;
+}
+
+}  // namespace splatmap::test
