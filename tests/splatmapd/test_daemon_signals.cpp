@@ -169,5 +169,56 @@ TEST_F(DaemonSignals, ResumeContinuesFromTheLatestSnapshot) {
   EXPECT_GT((*resumed)[20].T_w_c.translation().norm(), 0.05);
 }
 
+// Killed (SIGKILL: no shutdown snapshot) while snapshots are written every 0.1 s: whatever
+// moment the kill hits, "latest" names a complete snapshot and --resume starts from it.
+TEST_F(DaemonSignals, KilledMidRunLeavesALoadableLatestSnapshot) {
+  Settings s = base_settings();
+  s["source.synthetic.num_frames"] = "600";
+  s["source.pacing.real_time"] = "true";
+  s["snapshots.period_s"] = "0.1";
+  s["snapshots.keep"] = "2";
+  const auto config = write_config(s);
+  auto daemon = start_daemon({"--config", config.string()});
+  ASSERT_TRUE(eventually([&] { return log_text().find("snap-000005") != std::string::npos; }, 60s))
+      << log_text();
+  daemon->signal(SIGKILL);
+  ASSERT_TRUE(daemon->wait_for(10s));
+  const nlohmann::json manifest = latest_manifest();
+  const auto map = read_ply_file(latest_dir() / "map.ply");
+  ASSERT_TRUE(map) << map.error().to_string();
+  EXPECT_EQ(static_cast<int64_t>(map->size()), manifest["map_size"].get<int64_t>());
+  s["source.synthetic.num_frames"] = "30";
+  s["source.pacing.real_time"] = "false";
+  ASSERT_EQ(run_daemon({"--config", write_config(s).string(), "--resume"}, {}, 120s), 0)
+      << log_text();
+  EXPECT_NE(log_text().find("resuming from"), std::string::npos) << log_text();
+}
+
+// on_source_end loop: the source is replayed (with a fresh map per pass) until SIGTERM; map
+// versions keep increasing across passes.
+TEST_F(DaemonSignals, LoopReplaysTheSourceUntilStopped) {
+  Settings s = base_settings();
+  s["source.synthetic.num_frames"] = "12";
+  s["on_source_end"] = "loop";
+  auto daemon = start_daemon({"--config", write_config(s).string()});
+  auto passes = [&] {
+    const std::string log = log_text();
+    size_t n = 0;
+    for (size_t at = log.find("replaying"); at != std::string::npos;
+         at = log.find("replaying", at + 1)) {
+      ++n;
+    }
+    return n;
+  };
+  ASSERT_TRUE(eventually([&] { return passes() >= 3; }, 120s)) << log_text();
+  EXPECT_TRUE(daemon->running());
+  daemon->signal(SIGTERM);
+  const auto code = daemon->wait_for(60s);
+  ASSERT_TRUE(code) << log_text();
+  EXPECT_EQ(*code, 0) << log_text();
+  const nlohmann::json manifest = latest_manifest();
+  EXPECT_GT(manifest["map_version"].get<int64_t>(), 3 * 2) << "versions restarted with a pass";
+}
+
 }  // namespace
 }  // namespace splatmap::test
