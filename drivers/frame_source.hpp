@@ -52,6 +52,10 @@ class FrameSource {
 
   /// Reads the next frame into `frame`, reusing its buffers where sizes match.
   virtual ReadResult next(RgbdFrame& frame) = 0;
+  /// Thread-safe: makes a next() that is waiting (pacing, a device read) return kEnd soon, and
+  /// every later call too. Used to stop a service promptly. Sources whose next() never waits
+  /// long need not override it.
+  virtual void interrupt() {}
   virtual const SourceInfo& info() const = 0;
   const SourceStats& stats() const { return stats_; }
 

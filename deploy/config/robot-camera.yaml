@@ -5,10 +5,10 @@
 # Lists only what it changes; every other key keeps its default (splatmapd.yaml lists them all).
 
 source:
-  # Live camera (V4L2, e.g. a RealSense over UVC). The v4l2 source comes with the camera drivers
-  # issue: until it lands this file validates, but splatmapd cannot open the source ("unknown
-  # source") and stops with an error; --source overrides this key.
-  spec: v4l2:/dev/video0
+  # Live camera (V4L2, e.g. a RealSense over UVC): `spec: v4l2:/dev/video0` once the camera
+  # drivers land (issue 6); until then a spec the daemon does not know is rejected as a config
+  # error (exit 78), so this example replays an LCM log instead (--source overrides it).
+  spec: lcmlog:/var/lib/splatmapd/camera.lcmlog
 on_source_end: idle                  # a camera does not end; if it stops, keep serving the map
 snapshots:
   keep: 5                            # keep the last 5 snapshots on disk

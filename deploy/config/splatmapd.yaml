@@ -125,7 +125,7 @@ bus:
     enabled: true                               # publish on Cyclone DDS (CYCLONEDDS_URI selects the network)
     required: false                             # false: if DDS cannot start, log it and run without; true: exit
     domain_id: 0                                # DDS domain (ROS_DOMAIN_ID)
-    pose_topic: "rt/splatmap/pose"              # PoseStamped topic
+    pose_topic: "rt/splatmap/pose"              # PoseStamped topic ("" = off)
     tf_topic: "rt/tf"                           # TFMessage topic ("" = off)
     map_points_topic: "rt/splatmap/map_points"  # PointCloud2 topic ("" = off)
     status_topic: "splatmap/status"             # status topic ("" = off)

@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <string>
-#include <thread>
 
 namespace splatmap {
 
@@ -20,7 +19,20 @@ PacedSource::PacedSource(std::unique_ptr<FrameSource> inner, const PacingConfig&
   SPLATMAP_CHECK(!config_.validate().has_value(), "PacingConfig does not validate");
 }
 
+void PacedSource::interrupt() {
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    interrupted_ = true;
+  }
+  wake_.notify_all();
+  inner_->interrupt();
+}
+
 ReadResult PacedSource::next(RgbdFrame& frame) {
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (interrupted_) return counted(ReadResult::end());
+  }
   ReadResult r = inner_->next(frame);
   if (r.status != ReadStatus::kFrame || !config_.real_time) return counted(std::move(r));
   if (!first_wall_) {
@@ -29,7 +41,9 @@ ReadResult PacedSource::next(RgbdFrame& frame) {
     return counted(std::move(r));
   }
   const std::chrono::duration<double> offset((frame.t_s - first_t_s_) / config_.speed);
-  std::this_thread::sleep_until(*first_wall_ + std::chrono::duration_cast<Clock::duration>(offset));
+  const Clock::time_point due = *first_wall_ + std::chrono::duration_cast<Clock::duration>(offset);
+  std::unique_lock<std::mutex> lock(mutex_);
+  if (wake_.wait_until(lock, due, [&] { return interrupted_; })) return counted(ReadResult::end());
   return counted(std::move(r));
 }
 

@@ -4,7 +4,9 @@
 // speed factor); in as-fast-as-possible mode frames pass straight through.
 
 #include <chrono>
+#include <condition_variable>
 #include <memory>
+#include <mutex>
 #include <optional>
 
 #include "drivers/frame_source.hpp"
@@ -30,10 +32,16 @@ class PacedSource : public FrameSource {
   PacedSource(std::unique_ptr<FrameSource> inner, const PacingConfig& config);
 
   ReadResult next(RgbdFrame& frame) override;
+  /// Ends a wait for the next frame's time at once (and interrupts the inner source).
+  void interrupt() override;
   const SourceInfo& info() const override { return inner_->info(); }
 
  private:
   using Clock = std::chrono::steady_clock;
+
+  std::mutex mutex_;  // guards interrupted_ for the wait below
+  std::condition_variable wake_;
+  bool interrupted_ = false;
 
   std::unique_ptr<FrameSource> inner_;
   PacingConfig config_;

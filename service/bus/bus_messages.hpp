@@ -32,16 +32,20 @@ struct StatusMessage {
   int64_t map_version = 0;  ///< publication count of the latest map
   double rss_mib = 0.0;     ///< resident memory, MiB
   int64_t frames_read = 0;
-  int64_t frames_skipped = 0;     ///< bad frames skipped by the source (corrupt, missing depth)
-  int64_t frames_dropped = 0;     ///< frames dropped because tracking fell behind
+  int64_t frames_skipped = 0;  ///< bad frames skipped by the source (corrupt, missing depth)
+  int64_t frames_dropped = 0;  ///< frames dropped because tracking fell behind
   int64_t keyframes = 0;
   int64_t keyframes_dropped = 0;  ///< keyframes dropped because mapping fell behind
   int64_t lost_frames = 0;
-  int64_t publish_dropped = 0;    ///< messages dropped because a publisher fell behind
-  int64_t errors = 0;             ///< other errors (bus sends, snapshot writes)
-  std::string source;             ///< source name
-  std::string source_state;       ///< "streaming", "ended", "idle", "error"
+  int64_t publish_dropped = 0;  ///< messages dropped because a publisher fell behind
+  int64_t errors = 0;           ///< other errors (bus sends, snapshot writes)
+  std::string source;           ///< source name
+  std::string source_state;     ///< "streaming", "ended", "idle", "error"
 };
+
+/// Largest map a receiver assembles (about 3.7 GB at SH degree 0): a chunk announcing more is
+/// refused instead of allocating what a corrupt or hostile header asks for.
+inline constexpr uint32_t kMaxMapGaussians = uint32_t{1} << 26;
 
 /// A published map (rt/splatmap/map_points, splatmap/map_snapshot, SPLATMAP_MAP).
 struct MapMessage {

@@ -16,7 +16,7 @@ constexpr uint32_t kMaxDomainId = 232;
 /// How long a reliable pose/tf/status write may wait for slow readers before failing.
 constexpr dds_duration_t kStreamMaxBlocking = DDS_MSECS(100);
 /// How long each map write may wait for slow reliable readers (a chunk is megabytes).
-constexpr dds_duration_t kMapMaxBlocking = DDS_SECS(10);
+constexpr dds_duration_t kMapMaxBlocking = DDS_SECS(2);
 
 struct WriterQos {
   bool reliable = true;

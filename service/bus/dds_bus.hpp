@@ -21,16 +21,16 @@
 namespace splatmap::bus {
 
 struct DdsConfig {
-  bool enabled = true;    ///< publish on Cyclone DDS (CYCLONEDDS_URI selects the network)
-  bool required = false;  ///< false: if DDS cannot start, log it and run without; true: exit
+  bool enabled = true;     ///< publish on Cyclone DDS (CYCLONEDDS_URI selects the network)
+  bool required = false;   ///< false: if DDS cannot start, log it and run without; true: exit
   uint32_t domain_id = 0;  ///< DDS domain (ROS_DOMAIN_ID)
-  std::string pose_topic = "rt/splatmap/pose";              ///< PoseStamped topic
+  std::string pose_topic = "rt/splatmap/pose";              ///< PoseStamped topic ("" = off)
   std::string tf_topic = "rt/tf";                           ///< TFMessage topic ("" = off)
   std::string map_points_topic = "rt/splatmap/map_points";  ///< PointCloud2 topic ("" = off)
   std::string status_topic = "splatmap/status";             ///< status topic ("" = off)
   std::string snapshot_topic = "splatmap/map_snapshot";     ///< snapshot topic ("" = off)
-  std::string map_frame = "map";        ///< frame id of poses and maps
-  std::string camera_frame = "camera";  ///< child frame id of the tf
+  std::string map_frame = "map";                            ///< frame id of poses and maps
+  std::string camera_frame = "camera";                      ///< child frame id of the tf
   bool pose_reliable = true;  ///< RELIABLE pose writer (matches reliable and best-effort readers)
   int pose_history = 10;      ///< KEEP_LAST depth of the pose writer (>= 1)
   int snapshot_chunk_gaussians = 16384;  ///< Gaussians per snapshot chunk (>= 1)

@@ -35,6 +35,7 @@ Error chunk_error(const splatmap_msg_MapSnapshotChunk& chunk, const std::string&
 Status check_chunk(const splatmap_msg_MapSnapshotChunk& c) {
   if (c.sh_degree > kMaxShDegree) return chunk_error(c, "sh_degree above 3");
   if (c.chunk_index >= c.chunk_count) return chunk_error(c, "chunk_index >= chunk_count");
+  if (c.total_gaussians > kMaxMapGaussians) return chunk_error(c, "total_gaussians too large");
   const size_t n = c.opacity_logits._length;
   const size_t rest = static_cast<size_t>(sh_rest_count(c.sh_degree));
   if (c.means._length != 3 * n || c.log_scales._length != 3 * n || c.quats._length != 4 * n ||

@@ -95,10 +95,11 @@ Status LcmBus::publish_map(const MapMessage& map) {
   SPLATMAP_CHECK(map.map != nullptr, "publish_map: null map");
   const int per_chunk = impl_->config.map_chunk_gaussians;
   const int chunks = map_chunk_count(map.map->size(), per_chunk);
-  // One lock for all chunks: the chunks of two versions never interleave.
-  const std::lock_guard<std::mutex> lock(impl_->mutex);
+  // The lock is taken per chunk, so poses go out between the chunks of a large map (receivers
+  // assemble by version, and only the daemon's map thread publishes maps).
   for (int i = 0; i < chunks; ++i) {
     const splatmap_lcm::map_chunk_t msg = to_lcm_map_chunk(map, i, per_chunk);
+    const std::lock_guard<std::mutex> lock(impl_->mutex);
     if (auto err = impl_->publish_locked(channel, msg)) return err;
   }
   return std::nullopt;

@@ -62,6 +62,9 @@ Status check_chunk(const map_chunk_t& c) {
   if (c.chunk_count < 1 || c.chunk_index < 0 || c.chunk_index >= c.chunk_count) {
     return chunk_error(c, "chunk_index outside chunk_count");
   }
+  if (c.total_gaussians > static_cast<int64_t>(kMaxMapGaussians)) {
+    return chunk_error(c, "total_gaussians too large");
+  }
   if (c.count < 0 || c.first_gaussian < 0 || c.total_gaussians < 0 ||
       int64_t{c.first_gaussian} + c.count > c.total_gaussians) {
     return chunk_error(c, "Gaussians outside total_gaussians");

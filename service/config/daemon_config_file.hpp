@@ -125,7 +125,7 @@ void visit_daemon_config_fields(C& c, Visitor&& v) {
   v("bus.dds.required", c.dds.required,
     "false: if DDS cannot start, log it and run without; true: exit");
   v("bus.dds.domain_id", c.dds.domain_id, "DDS domain (ROS_DOMAIN_ID)");
-  v("bus.dds.pose_topic", c.dds.pose_topic, "PoseStamped topic");
+  v("bus.dds.pose_topic", c.dds.pose_topic, "PoseStamped topic (\"\" = off)");
   v("bus.dds.tf_topic", c.dds.tf_topic, "TFMessage topic (\"\" = off)");
   v("bus.dds.map_points_topic", c.dds.map_points_topic, "PointCloud2 topic (\"\" = off)");
   v("bus.dds.status_topic", c.dds.status_topic, "status topic (\"\" = off)");

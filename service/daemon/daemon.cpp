@@ -13,9 +13,6 @@ namespace splatmap {
 namespace {
 
 using std::chrono::duration_cast;
-using std::chrono::milliseconds;
-
-milliseconds seconds_ms(double s) { return milliseconds(static_cast<int64_t>(s * 1000.0)); }
 
 sigset_t daemon_signals() {
   sigset_t set;
@@ -52,20 +49,6 @@ void append_pose(Trajectory& trajectory, const FrameResult& r) {
   trajectory.push_back({r.t_s, r.T_w_c});
 }
 
-const char* state_name(TrackingState s) {
-  switch (s) {
-    case TrackingState::kInitializing:
-      return "initializing";
-    case TrackingState::kTracking:
-      return "tracking";
-    case TrackingState::kLost:
-      return "lost";
-    case TrackingState::kRecovered:
-      return "recovered";
-  }
-  return "unknown";
-}
-
 /// Tracking-thread callback: bookkeeping under the lock, then the pose to the publisher.
 void on_frame(Daemon::State& s, const FrameResult& r) {
   std::optional<TrackingState> previous;
@@ -82,13 +65,14 @@ void on_frame(Daemon::State& s, const FrameResult& r) {
   s.publisher->pose(bus::PoseMessage{r.index, r.t_s, r.T_w_c, r.state});
   const bool lost = r.state == TrackingState::kLost;
   if (previous && lost != (*previous == TrackingState::kLost)) {
-    spdlog::info("tracking {} at frame {} (inlier ratio {:.2f})", state_name(r.state), r.index,
-                 r.quality.inlier_ratio);
+    spdlog::info("tracking {} at frame {} (inlier ratio {:.2f})", tracking_state_name(r.state),
+                 r.index, r.quality.inlier_ratio);
   }
 }
 
 /// Capture-thread callback: the first skip of each kind is logged, every one is counted.
 void on_skip(Daemon::State& s, int64_t frame_number, const Error& e) {
+  s.watchdog.progress();  // the pipeline is alive; the data is bad (counted, not a stall)
   if (!s.skip_logged[static_cast<size_t>(e.code)].exchange(true)) {
     spdlog::warn("skipping bad frame {}: {} (further {} frames are counted on the status topic)",
                  frame_number, e.to_string(), error_code_name(e.code));
@@ -105,6 +89,7 @@ void run_pass(Daemon::State& s, std::unique_ptr<FrameSource> source, bool first)
   SlamRunner runner(*pipeline, *source, s.config.runner);
   {
     const std::lock_guard<std::mutex> lock(s.mutex);
+    s.source = source.get();
     if (s.pipeline) {  // versions continue from the previous pass's
       int64_t previous = 0;
       s.pipeline->map_snapshot(&previous);
@@ -119,6 +104,7 @@ void run_pass(Daemon::State& s, std::unique_ptr<FrameSource> source, bool first)
       [&](int64_t n, const Error& e) { on_skip(s, n, e); });
   const std::lock_guard<std::mutex> lock(s.mutex);
   s.runner = nullptr;
+  s.source = nullptr;
   s.finished.frames_read += stats.frames_read;
   s.finished.frames_skipped += stats.frames_skipped;
   s.finished.frames_dropped += stats.frames_dropped;
@@ -134,13 +120,14 @@ void pipeline_loop(Daemon::State& s) {
     auto again = bus::open_any_source(s.config.source);
     if (!again) {
       spdlog::error("source: cannot reopen for the next loop: {}", again.error().to_string());
+      s.pipeline_failed = true;
       break;
     }
     source = std::move(again).value();
   }
   {
     const std::lock_guard<std::mutex> lock(s.mutex);
-    s.source_state = s.stop ? "stopped" : "ended";
+    s.source_state = s.pipeline_failed ? "error" : s.stop ? "stopped" : "ended";
   }
   s.pipeline_done = true;
   pthread_kill(s.main_thread, SIGUSR1);  // wakes the main loop
@@ -151,7 +138,9 @@ std::optional<int> start(Daemon::State& s) {
   s.store = std::make_unique<SnapshotStore>(s.config.snapshots.state_dir, s.config.snapshots.keep);
   if (s.options.resume) {
     auto snap = s.store->load_latest();
-    if (snap) {
+    if (snap && snap->map.empty()) {
+      spdlog::warn("--resume: {} holds an empty map; starting a new map", snap->dir.string());
+    } else if (snap) {
       spdlog::info("resuming from {} (map {} Gaussians, frame {})", snap->dir.string(),
                    snap->map.size(), snap->manifest.frame_index);
       s.trajectory = snap->trajectory;
@@ -195,14 +184,20 @@ int wait_signal(const sigset_t& set, DaemonClock::time_point deadline) {
   return sig > 0 ? sig : 0;  // EAGAIN: deadline; EINTR: another signal, loop again
 }
 
-/// Stop: the pipeline maps what is queued, then the final map and snapshot go out.
-void shut_down(Daemon::State& s) {
-  s.stop = true;
+/// Stop: the pipeline maps what is queued, then the final map and snapshot go out. Returns the
+/// exit code: a failed final snapshot or a source that failed mid-run is a failure.
+int shut_down(Daemon::State& s) {
+  {
+    const std::lock_guard<std::mutex> lock(s.mutex);
+    s.stop = true;
+    if (s.source) s.source->interrupt();  // a source waiting for its next frame ends now
+  }
   if (s.pipeline_thread.joinable()) s.pipeline_thread.join();
   publish_map(s);
-  if (s.config.snapshots.on_shutdown) write_snapshot(s, /*force=*/true);
+  const bool saved = !s.config.snapshots.on_shutdown || write_snapshot(s, /*force=*/true);
   publish_status(s);
   s.publisher->stop();
+  return saved && !s.pipeline_failed ? kExitOk : kExitFailure;
 }
 
 }  // namespace
@@ -215,14 +210,18 @@ void block_daemon_signals() {
 Daemon::State::State(DaemonConfig c, DaemonOptions o)
     : config(std::move(c)),
       options(std::move(o)),
-      watchdog(seconds_ms(config.publish.stall_timeout_s)) {}
+      watchdog(period_ms(config.publish.stall_timeout_s)) {}
 
 Daemon::Daemon(DaemonConfig config, DaemonOptions options)
     : state_(std::make_unique<State>(std::move(config), std::move(options))) {}
 
 Daemon::~Daemon() {
   State& s = *state_;
-  s.stop = true;
+  {
+    const std::lock_guard<std::mutex> lock(s.mutex);
+    s.stop = true;
+    if (s.source) s.source->interrupt();
+  }
   if (s.pipeline_thread.joinable()) s.pipeline_thread.join();
 }
 
@@ -245,7 +244,8 @@ int Daemon::run() {
     }
     if (sig == SIGHUP) reload_config(s);
     if (sig == SIGUSR1 && s.pipeline_done) {
-      if (s.stop || s.config.on_source_end != OnSourceEnd::kIdle) {
+      if (s.pipeline_failed) break;
+      if (s.config.on_source_end != OnSourceEnd::kIdle) {
         spdlog::info("source ended: stopping (on_source_end: exit)");
         break;
       }
@@ -261,9 +261,9 @@ int Daemon::run() {
     next = run_due_tasks(s, DaemonClock::now());
   }
   s.notifier.stopping();
-  shut_down(s);
-  spdlog::info("stopped");
-  return kExitOk;
+  const int code = shut_down(s);
+  spdlog::info("stopped (exit code {})", code);
+  return code;
 }
 
 }  // namespace splatmap

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <memory>
 #include <mutex>
+#include <string>
 #include <thread>
 
 #include "service/daemon/daemon_config.hpp"
@@ -27,6 +28,7 @@ inline constexpr int kExitConfig = 78;  ///< EX_CONFIG: bad configuration (syste
 struct DaemonOptions {
   std::filesystem::path config_path;  ///< re-read on SIGHUP; empty = nothing to reload
   bool resume = false;                ///< start from the latest snapshot in the state directory
+  std::string log_level_override;     ///< --log-level, kept over the file's value on reload
 };
 
 /// Blocks SIGTERM, SIGINT, SIGHUP and SIGUSR1 in the calling thread; call it in main() before

@@ -27,10 +27,20 @@ Status at_least(const char* field, int64_t value, int64_t bound) {
                  std::to_string(value));
 }
 
-Status positive_finite(const char* field, double value) {
-  if (std::isfinite(value) && value > 0.0) return std::nullopt;
-  return invalid(std::string(field) + " must be finite and > 0, got " + number_config_text(value));
+/// Periods the main loop waits for: below 10 ms it would spin, beyond a day is a typo (and the
+/// millisecond conversion must not overflow).
+constexpr double kMinPeriodS = 0.01;
+constexpr double kMaxPeriodS = 86400.0;
+
+Status period(const char* field, double value) {
+  if (value >= kMinPeriodS && value <= kMaxPeriodS) return std::nullopt;
+  return invalid(std::string(field) + " must be in [" + number_config_text(kMinPeriodS) + ", " +
+                 number_config_text(kMaxPeriodS) + "] seconds, got " + number_config_text(value));
 }
+
+/// Source kinds the daemon opens (drivers/source_factory.hpp and service/bus/lcmlog_source.hpp).
+constexpr std::array<std::string_view, 4> kSourceKinds = {"synthetic",
+                                                          "tum:", "replica:", "lcmlog:"};
 
 template <size_t N>
 Status one_of(const char* field, const std::string& value,
@@ -49,6 +59,13 @@ Status in_source(std::string_view kind, Status status) {
 
 Status validate_source(const SourceConfig& source) {
   if (source.spec.empty()) return invalid("source.spec must not be empty");
+  const bool known = std::any_of(kSourceKinds.begin(), kSourceKinds.end(), [&](std::string_view k) {
+    return k.back() == ':' ? source.spec.starts_with(k) : source.spec == k;
+  });
+  if (!known) {
+    return invalid("source.spec must be synthetic, tum:PATH, replica:PATH or lcmlog:FILE, got " +
+                   quoted_config_text(source.spec));
+  }
   if (Status s = in_source("pacing.", source.pacing.validate())) return s;
   // The paths come from the spec ("tum:PATH"); the other fields are checked whichever kind runs.
   TumConfig tum = source.tum;
@@ -68,14 +85,14 @@ Status validate_runner(const RunnerConfig& runner) {
 
 Status validate_publish(const PublishConfig& publish) {
   if (Status s = at_least("publish.pose_queue", publish.pose_queue, 1)) return s;
-  if (Status s = positive_finite("publish.map_period_s", publish.map_period_s)) return s;
-  return positive_finite("publish.stall_timeout_s", publish.stall_timeout_s);
+  if (Status s = period("publish.map_period_s", publish.map_period_s)) return s;
+  return period("publish.stall_timeout_s", publish.stall_timeout_s);
 }
 
 Status validate_logging(const LoggingConfig& logging) {
   if (Status s = one_of("logging.level", logging.level, kLogLevels)) return s;
   if (Status s = one_of("logging.sink", logging.sink, kLogSinks)) return s;
-  return positive_finite("logging.status_period_s", logging.status_period_s);
+  return period("logging.status_period_s", logging.status_period_s);
 }
 
 }  // namespace

@@ -45,12 +45,12 @@ struct DaemonConfig {
   OnSourceEnd on_source_end = OnSourceEnd::kExit;
   /// Live-like by default: capture -> drop-oldest queue, so tracking always gets the newest frame.
   RunnerConfig runner{.drop_frames = true};
-  PipelineConfig pipeline;
-  bus::DdsConfig dds;  ///< YAML section bus.dds
-  bus::LcmConfig lcm;  ///< YAML section bus.lcm
-  SnapshotConfig snapshots;
-  PublishConfig publish;
-  LoggingConfig logging;
+  PipelineConfig pipeline;   ///< YAML section pipeline (the keys of deploy/config/slam.yaml)
+  bus::DdsConfig dds;        ///< YAML section bus.dds
+  bus::LcmConfig lcm;        ///< YAML section bus.lcm
+  SnapshotConfig snapshots;  ///< YAML section snapshots
+  PublishConfig publish;     ///< YAML section publish
+  LoggingConfig logging;     ///< YAML section logging
 
   /// Checks every section; the error names the field and its bound.
   Status validate() const;

@@ -50,6 +50,7 @@ struct Daemon::State {
   std::thread pipeline_thread;
   std::atomic<bool> stop{false};
   std::atomic<bool> pipeline_done{false};
+  std::atomic<bool> pipeline_failed{false};  // the source could not be reopened (loop)
   std::array<std::atomic<bool>, static_cast<size_t>(ErrorCode::kCount)> skip_logged{};
   std::atomic<bool> bus_error_logged{false};
 
@@ -57,6 +58,7 @@ struct Daemon::State {
   std::mutex mutex;
   std::unique_ptr<SlamPipeline> pipeline;  // the current pass's (kept after the last pass)
   const SlamRunner* runner = nullptr;      // the current pass's, null between passes
+  FrameSource* source = nullptr;           // the current pass's (interrupt() on stop)
   RunnerStats finished;                    // counts of the passes that ended
   std::string source_name;
   std::string source_state = "starting";
@@ -69,6 +71,7 @@ struct Daemon::State {
 
   // Main thread only.
   int64_t errors = 0;  // snapshot writes that failed
+  bool stall_logged = false;
   int64_t status_frames = 0;
   DaemonClock::time_point status_time = started;
   int64_t published_version = 0;
@@ -84,12 +87,20 @@ bus::StatusMessage make_status(Daemon::State& s);
 void publish_status(Daemon::State& s);
 /// Publishes the current map if it changed since the last publication.
 void publish_map(Daemon::State& s);
-/// Writes a snapshot if the map changed since the last one (or `force` and there is a map).
-void write_snapshot(Daemon::State& s, bool force);
+/// Writes a snapshot if the map changed since the last one (or `force`), unless there is no map
+/// or it is empty. Returns false if a write failed (logged and counted).
+bool write_snapshot(Daemon::State& s, bool force);
 /// Re-reads the config file (SIGHUP) and applies what can change while running.
 void reload_config(Daemon::State& s);
 /// Runs the periodic tasks that are due; returns the time of the next one.
 DaemonClock::time_point run_due_tasks(Daemon::State& s, DaemonClock::time_point now);
 double resident_mib();
+
+/// A period in seconds as milliseconds (config values are validated to be 10 ms .. a day).
+inline std::chrono::milliseconds period_ms(double s) {
+  return std::chrono::milliseconds(static_cast<int64_t>(s * 1000.0));
+}
+/// Watchdog messages per WATCHDOG_USEC: systemd's sd_watchdog_enabled(3) advises at least two.
+inline constexpr int kWatchdogFeedsPerTimeout = 3;
 
 }  // namespace splatmap

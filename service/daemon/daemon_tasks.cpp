@@ -13,24 +13,6 @@
 namespace splatmap {
 namespace {
 
-std::chrono::milliseconds period(double s) {
-  return std::chrono::milliseconds(static_cast<int64_t>(s * 1000.0));
-}
-
-const char* state_text(TrackingState s) {
-  switch (s) {
-    case TrackingState::kInitializing:
-      return "initializing";
-    case TrackingState::kTracking:
-      return "tracking";
-    case TrackingState::kLost:
-      return "lost";
-    case TrackingState::kRecovered:
-      return "recovered";
-  }
-  return "unknown";
-}
-
 /// The current map and its daemon-wide version (null before the first keyframe is mapped).
 std::shared_ptr<const GaussianMap> current_map(Daemon::State& s, int64_t& version) {
   const std::lock_guard<std::mutex> lock(s.mutex);
@@ -42,12 +24,11 @@ std::shared_ptr<const GaussianMap> current_map(Daemon::State& s, int64_t& versio
 }
 
 void feed_watchdog(Daemon::State& s, DaemonClock::time_point now) {
-  static bool stall_logged = false;  // main thread only
   if (s.watchdog.healthy(now)) {
     s.notifier.watchdog();
-    stall_logged = false;
-  } else if (!stall_logged) {
-    stall_logged = true;
+    s.stall_logged = false;
+  } else if (!s.stall_logged) {
+    s.stall_logged = true;
     spdlog::error("pipeline made no progress for {:.0f} s: not feeding the systemd watchdog",
                   s.config.publish.stall_timeout_s);
   }
@@ -59,7 +40,8 @@ double resident_mib() {
   std::ifstream status("/proc/self/status");
   std::string line;
   while (std::getline(status, line)) {
-    if (line.rfind("VmRSS:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;  // kB
+    constexpr std::string_view kKey = "VmRSS:";
+    if (line.rfind(kKey, 0) == 0) return std::stod(line.substr(kKey.size())) / 1024.0;  // kB
   }
   return 0.0;
 }
@@ -112,11 +94,11 @@ void publish_status(Daemon::State& s) {
   spdlog::info(
       "status: frame {} {} {:.1f} fps | map {} Gaussians v{} | rss {:.0f} MiB | dropped {} "
       "frames, {} keyframes, {} messages | skipped {} | errors {} | source {}",
-      m.frame_index, state_text(m.state), m.fps, m.map_size, m.map_version, m.rss_mib,
+      m.frame_index, tracking_state_name(m.state), m.fps, m.map_size, m.map_version, m.rss_mib,
       m.frames_dropped, m.keyframes_dropped, m.publish_dropped, m.frames_skipped, m.errors,
       m.source_state);
-  s.notifier.status(fmt::format("{} {:.1f} fps, map {} Gaussians, {:.0f} MiB", state_text(m.state),
-                                m.fps, m.map_size, m.rss_mib));
+  s.notifier.status(fmt::format("{} {:.1f} fps, map {} Gaussians, {:.0f} MiB",
+                                tracking_state_name(m.state), m.fps, m.map_size, m.rss_mib));
 }
 
 void publish_map(Daemon::State& s) {
@@ -132,10 +114,10 @@ void publish_map(Daemon::State& s) {
   s.published_version = version;
 }
 
-void write_snapshot(Daemon::State& s, bool force) {
+bool write_snapshot(Daemon::State& s, bool force) {
   int64_t version = 0;
   const std::shared_ptr<const GaussianMap> map = current_map(s, version);
-  if (!map || (!force && version == s.snapshot_version)) return;
+  if (!map || map->empty() || (!force && version == s.snapshot_version)) return true;
   SnapshotManifest manifest;
   Trajectory trajectory;
   {
@@ -158,11 +140,12 @@ void write_snapshot(Daemon::State& s, bool force) {
   if (!written) {
     ++s.errors;
     spdlog::error("snapshot: {}", written.error().to_string());
-    return;
+    return false;
   }
   s.snapshot_version = version;
   spdlog::info("snapshot {} ({} Gaussians, {} poses)", written->string(), map->size(),
                trajectory.size());
+  return true;
 }
 
 void reload_config(Daemon::State& s) {
@@ -180,8 +163,10 @@ void reload_config(Daemon::State& s) {
     return;
   }
   DaemonConfig next = std::move(loaded).value();
-  next.source.spec = s.config.source.spec;  // --source overrides survive a reload
-  DaemonConfig applied = s.config;          // the reloadable keys:
+  next.source.spec = s.config.source.spec;  // command-line overrides survive a reload
+  if (!s.options.log_level_override.empty()) next.logging.level = s.options.log_level_override;
+  // Only the keys the main thread alone reads change; the pipeline thread reads the rest.
+  DaemonConfig applied = s.config;
   applied.logging.level = next.logging.level;
   applied.logging.status_period_s = next.logging.status_period_s;
   applied.publish.map_period_s = next.publish.map_period_s;
@@ -192,13 +177,17 @@ void reload_config(Daemon::State& s) {
         "SIGHUP: changes to keys other than logging.level, logging.status_period_s, "
         "publish.map_period_s, snapshots.period_s and snapshots.keep need a restart");
   }
-  s.config = applied;
+  s.config.logging.level = applied.logging.level;
+  s.config.logging.status_period_s = applied.logging.status_period_s;
+  s.config.publish.map_period_s = applied.publish.map_period_s;
+  s.config.snapshots.period_s = applied.snapshots.period_s;
+  s.config.snapshots.keep = applied.snapshots.keep;
   spdlog::set_level(spdlog::level::from_str(applied.logging.level));
   s.store = std::make_unique<SnapshotStore>(applied.snapshots.state_dir, applied.snapshots.keep);
   const auto now = DaemonClock::now();
-  s.next_status = now + period(applied.logging.status_period_s);
-  s.next_map = now + period(applied.publish.map_period_s);
-  s.next_snapshot = now + period(applied.snapshots.period_s);
+  s.next_status = now + period_ms(applied.logging.status_period_s);
+  s.next_map = now + period_ms(applied.publish.map_period_s);
+  s.next_snapshot = now + period_ms(applied.snapshots.period_s);
   spdlog::info("SIGHUP: reloaded {}", s.options.config_path.string());
   s.notifier.ready();
 }
@@ -206,17 +195,17 @@ void reload_config(Daemon::State& s) {
 DaemonClock::time_point run_due_tasks(Daemon::State& s, DaemonClock::time_point now) {
   if (now >= s.next_status) {
     publish_status(s);
-    s.next_status = now + period(s.config.logging.status_period_s);
+    s.next_status = now + period_ms(s.config.logging.status_period_s);
   }
   if (now >= s.next_map) {
     publish_map(s);
-    s.next_map = now + period(s.config.publish.map_period_s);
+    s.next_map = now + period_ms(s.config.publish.map_period_s);
   }
   DaemonClock::time_point next = std::min(s.next_status, s.next_map);
   if (s.config.snapshots.period_s > 0.0) {
     if (now >= s.next_snapshot) {
       if (s.next_snapshot != DaemonClock::time_point{}) write_snapshot(s, /*force=*/false);
-      s.next_snapshot = now + period(s.config.snapshots.period_s);
+      s.next_snapshot = now + period_ms(s.config.snapshots.period_s);
     }
     next = std::min(next, s.next_snapshot);
   }
@@ -224,7 +213,8 @@ DaemonClock::time_point run_due_tasks(Daemon::State& s, DaemonClock::time_point 
   if (watchdog.count() > 0) {
     if (now >= s.next_watchdog) {
       feed_watchdog(s, now);
-      s.next_watchdog = now + std::chrono::duration_cast<DaemonClock::duration>(watchdog) / 3;
+      s.next_watchdog = now + std::chrono::duration_cast<DaemonClock::duration>(watchdog) /
+                                  kWatchdogFeedsPerTimeout;
     }
     next = std::min(next, s.next_watchdog);
   }

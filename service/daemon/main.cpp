@@ -96,6 +96,6 @@ int main(int argc, char** argv) {
   }
   set_up_logging(config->logging);
   splatmap::block_daemon_signals();  // before any thread starts
-  splatmap::Daemon daemon(*config, {flags.config_path, flags.resume});
+  splatmap::Daemon daemon(*config, {flags.config_path, flags.resume, flags.log_level});
   return daemon.run();
 }

@@ -187,7 +187,14 @@ Status write_files(const fs::path& tmp, const GaussianMap& map, const Trajectory
 Status SnapshotConfig::validate() const {
   auto bad = [](const std::string& m) { return Error{ErrorCode::kInvalidArgument, m}; };
   if (state_dir.empty()) return bad("snapshots.state_dir must not be empty");
-  if (std::isnan(period_s)) return bad("snapshots.period_s must be a number, got nan");
+  // <= 0 turns periodic snapshots off; otherwise the main loop's bounds (10 ms .. a day).
+  constexpr double kMinPeriodS = 0.01;
+  constexpr double kMaxPeriodS = 86400.0;
+  if (std::isnan(period_s) ||
+      (period_s > 0.0 && (period_s < kMinPeriodS || period_s > kMaxPeriodS))) {
+    return bad("snapshots.period_s must be <= 0 (off) or in [0.01, 86400] seconds, got " +
+               std::to_string(period_s));
+  }
   if (keep < 1) return bad("snapshots.keep must be >= 1, got " + std::to_string(keep));
   return std::nullopt;
 }

@@ -60,8 +60,6 @@ class SnapshotStore {
   /// The newest complete snapshot; kMissingFile when there is none.
   Result<LoadedSnapshot> load_latest() const;
 
-  const std::filesystem::path& dir() const { return dir_; }
-
  private:
   std::filesystem::path dir_;
   int keep_;

@@ -34,7 +34,7 @@ class SystemdNotifier {
 
 /// Decides whether the pipeline is making progress. progress() is called whenever work gets
 /// done (a frame tracked) and set_idle(true) while there is legitimately nothing to do (the
-/// source ended and the daemon idles, or a live device is reconnecting); healthy() is false
+/// source ended and the daemon idles); healthy() is false
 /// once no progress was seen for stall_timeout while not idle. Thread-safe: progress() comes
 /// from the tracking thread, healthy() from the main loop.
 class ProgressWatchdog {

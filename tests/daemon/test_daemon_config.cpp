@@ -84,7 +84,12 @@ std::vector<T> candidates(const T& v) {
   if constexpr (std::is_same_v<T, bool>) {
     return {!v};
   } else if constexpr (std::is_same_v<T, std::string>) {  // awkward characters first
-    return {"a \"quoted\" \\ value\twith # and: colon", v + "_2", "debug", "console", "memq://"};
+    return {"a \"quoted\" \\ value\twith # and: colon",
+            v + "_2",
+            "debug",
+            "console",
+            "memq://",
+            "tum:/data/a \"quoted\" # path"};
   } else if constexpr (std::is_same_v<T, std::optional<double>>) {
     return {v ? std::optional<double>() : std::optional<double>(1.0 / 3.0)};
   } else if constexpr (std::is_same_v<T, OnSourceEnd>) {
@@ -185,6 +190,11 @@ TEST(DaemonConfigFile, BadValuesNameTheirField) {
       {"logging:\n  level: verbose\n", "logging.level"},
       {"logging:\n  sink: syslog\n", "logging.sink"},
       {"logging:\n  status_period_s: -1\n", "logging.status_period_s"},
+      {"logging:\n  status_period_s: 1.0e-6\n", "logging.status_period_s"},  // would spin
+      {"logging:\n  status_period_s: 1.0e17\n", "logging.status_period_s"},  // overflows ms
+      {"snapshots:\n  period_s: 1.0e-9\n", "snapshots.period_s"},
+      {"snapshots:\n  period_s: .inf\n", "snapshots.period_s"},
+      {"source:\n  spec: webcam:0\n", "source.spec"},
   };
   for (const auto& [text, field] : cases) {
     const Error e = parse_error(text);
@@ -202,7 +212,7 @@ TEST(DaemonConfigFile, BadValuesNameTheirField) {
   EXPECT_EQ(parse_error("logging:\n  level: verbose\n").detail,
             "logging.level must be one of trace, debug, info, warn, error, got \"verbose\"");
   EXPECT_EQ(parse_error("publish:\n  map_period_s: 0\n").detail,
-            "publish.map_period_s must be finite and > 0, got 0.0");
+            "publish.map_period_s must be in [0.01, 86400.0] seconds, got 0.0");
 }
 
 TEST(DaemonConfigFile, BadEnumTypeAndKeysAreNamed) {

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <thread>
 
 #include "drivers/dataset/paced_source.hpp"
 
@@ -88,6 +89,21 @@ TEST(PacedSource, RejectsNonPositiveSpeed) {
   EXPECT_TRUE(PacingConfig{.speed = 0.0}.validate().has_value());
   EXPECT_TRUE(PacingConfig{.speed = -1.0}.validate().has_value());
   EXPECT_FALSE(PacingConfig{}.validate().has_value());
+}
+
+// A service stopping while the source waits an hour for its next frame's time: interrupt()
+// ends the wait (kEnd), and every later call ends at once.
+TEST(PacedSource, InterruptEndsAWaitForTheNextFrame) {
+  PacedSource src(std::make_unique<ScriptedSource>(3, 3600.0), {.real_time = true});
+  RgbdFrame frame;
+  ASSERT_EQ(src.next(frame).status, ReadStatus::kFrame);  // the first frame does not wait
+  std::thread stopper([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    src.interrupt();
+  });
+  EXPECT_EQ(src.next(frame).status, ReadStatus::kEnd);
+  stopper.join();
+  EXPECT_EQ(src.next(frame).status, ReadStatus::kEnd);
 }
 
 }  // namespace

@@ -42,3 +42,13 @@ add_test(NAME interop_lcm_log_client
   COMMAND "${SPLATMAP_PYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/run_lcm_log_check.py"
     --types "${SPLATMAP_INTEROP_TYPES_DIR}" --work-dir "${CMAKE_CURRENT_BINARY_DIR}/lcm-log-check")
 set_tests_properties(interop_lcm_log_client PROPERTIES LABELS bus TIMEOUT 60)
+
+# End to end against the real daemon: splatmapd (synthetic source) publishing to the DDS client, a
+# late-joining DDS client and the Cyclone 11 peer, then its file:// LCM log decoded by the LCM
+# client; poses and maps are compared with the daemon's final snapshot on disk.
+add_test(NAME interop_daemon
+  COMMAND "${SPLATMAP_PYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/run_daemon_check.py"
+    --daemon "$<TARGET_FILE:splatmapd>" --types "${SPLATMAP_INTEROP_TYPES_DIR}"
+    --work-dir "${CMAKE_CURRENT_BINARY_DIR}/daemon-check")
+set_tests_properties(interop_daemon PROPERTIES LABELS bus TIMEOUT 300
+  ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/deploy/cyclonedds/loopback.xml")

@@ -10,8 +10,9 @@ assembles the chunks of one version into the full map, and writes to --out:
                    array its shape, sum and sha256 (float32 little-endian bytes)
   snapshot/*.npy   the full arrays, with --arrays
 Exits 0 once it has --poses poses and a complete snapshot (the newest complete version, with at
-least --min-gaussians Gaussians), 1 on timeout or an inconsistent snapshot. Loopback DDS unless
-CYCLONEDDS_URI is set."""
+least --min-gaussians Gaussians and a version of at least --min-version), 1 on timeout or an
+inconsistent snapshot. Prints "dds_client: listening" once its readers exist. Loopback DDS
+unless CYCLONEDDS_URI is set."""
 
 import argparse
 import csv
@@ -33,6 +34,8 @@ def parse_args() -> argparse.Namespace:
     parser.add_argument("--no-snapshot", action="store_true", help="do not wait for a snapshot")
     parser.add_argument("--min-gaussians", type=int, default=0,
                         help="ignore complete snapshots with fewer Gaussians")
+    parser.add_argument("--min-version", type=int, default=0,
+                        help="ignore complete snapshots with an older version")
     parser.add_argument("--timeout", type=float, default=30.0, help="seconds")
     parser.add_argument("--domain", type=int, default=0)
     parser.add_argument("--pose-topic", default="rt/splatmap/pose")
@@ -73,6 +76,7 @@ def receive(args, assembler: SnapshotAssembler):
     from cyclonedds.util import duration
 
     _dp, pose_reader, snap_reader, waitset = open_readers(args)
+    print("dds_client: listening", flush=True)  # readers exist: a publisher may start now
     poses, snapshot = [], None
     deadline = time.monotonic() + args.timeout
     while time.monotonic() < deadline:
@@ -82,7 +86,8 @@ def receive(args, assembler: SnapshotAssembler):
             if not isinstance(s, InvalidSample):  # disposed stale chunks carry no data
                 assembler.add(s)
         complete = assembler.newest_complete()
-        if complete and complete[1][0].total_gaussians >= args.min_gaussians:
+        if (complete and complete[0] >= args.min_version
+                and complete[1][0].total_gaussians >= args.min_gaussians):
             snapshot = complete
         if len(poses) >= args.poses and (args.no_snapshot or snapshot):
             break

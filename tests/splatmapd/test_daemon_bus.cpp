@@ -238,5 +238,32 @@ TEST_F(DaemonBus, RecordedLcmLogReplaysThroughTheDaemon) {
   EXPECT_EQ(read_lcm_log(lcm_log()).poses.size(), 25u);
 }
 
+// A recorded log with garbage written over part of it: the frames in the damaged stretch are
+// skipped and counted, the rest replays, and the run ends normally with a map.
+TEST_F(DaemonBus, DamagedLcmLogReplaysTheIntactFrames) {
+  const auto rec = dir_ / "rec.lcmlog";
+  const RunResult r = run_shell(std::string("'") + SPLATMAP_CLI + "' record --source synthetic " +
+                                "--max-frames 20 --out '" + rec.string() + "' 2>&1");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  {
+    std::fstream f(rec, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(static_cast<std::streamoff>(std::filesystem::file_size(rec) / 2));
+    const std::string garbage(5000, '\x5a');
+    f.write(garbage.data(), static_cast<std::streamsize>(garbage.size()));
+  }
+  ASSERT_EQ(run_daemon({"--config", write_config(base_settings()).string(), "--source",
+                        "lcmlog:" + rec.string()}),
+            0)
+      << log_text();
+  const LcmCapture lcm = read_lcm_log(lcm_log());
+  ASSERT_FALSE(lcm.statuses.empty());
+  const bus::StatusMessage& last = lcm.statuses.back();
+  EXPECT_GE(last.frames_skipped, 1);
+  EXPECT_GE(last.frames_read, 10);
+  EXPECT_LT(last.frames_read, 20);
+  EXPECT_NE(log_text().find("skipping bad frame"), std::string::npos) << log_text();
+  EXPECT_TRUE(read_ply_file(latest_dir() / "map.ply"));
+}
+
 }  // namespace
 }  // namespace splatmap::test

@@ -23,10 +23,7 @@ TEST_F(DaemonCli, VersionAndDefaultConfig) {
 TEST_F(DaemonCli, ExampleConfigsValidate) {
   for (const char* name : {"synthetic-demo.yaml", "tum-replay.yaml", "robot-camera.yaml"}) {
     const std::string path = std::string(SPLATMAP_TEST_SOURCE_DIR "/../deploy/config/") + name;
-    // The camera example names a device source that only exists with the drivers: check the
-    // rest of it with the synthetic source in its place.
-    EXPECT_EQ(run_daemon({"--check-config", "--config", path, "--source", "synthetic"}), 0)
-        << name << ": " << log_text();
+    EXPECT_EQ(run_daemon({"--check-config", "--config", path}), 0) << name << ": " << log_text();
   }
 }
 
@@ -73,7 +70,10 @@ TEST_F(DaemonCli, BadValuesExit78NamingTheField) {
 TEST_F(DaemonCli, UnknownSourceIsAConfigError) {
   const auto config = write_config(base_settings());
   EXPECT_EQ(run_daemon({"--config", config.string(), "--source", "webcam:0"}), 78);
-  EXPECT_NE(log_text().find("unknown source"), std::string::npos) << log_text();
+  EXPECT_NE(log_text().find("source.spec must be synthetic, tum:PATH"), std::string::npos)
+      << log_text();
+  EXPECT_EQ(run_daemon({"--check-config", "--config", config.string(), "--source", "webcam:0"}),
+            78);
 }
 
 TEST_F(DaemonCli, UnreadableDatasetFailsNamingThePath) {

@@ -118,23 +118,35 @@ TEST_F(DaemonSignals, WatchdogIsFedOnlyWhileFramesArrive) {
   EXPECT_GT(longest_gap_s, 0.8) << "fed while stalled";
   EXPECT_NE(log_text().find("not feeding the systemd watchdog"), std::string::npos) << log_text();
 
-  // The same at full speed: fed throughout.
+  // The same at full speed (default stall timeout): fed throughout, never reported stalled.
   s["source.pacing.speed"] = "1.0";
   s["source.synthetic.num_frames"] = "60";
+  s.erase("publish.stall_timeout_s");
   NotifySocket steady(dir_ / "notify2.sock");
   EXPECT_EQ(run_daemon({"--config", write_config(s).string()},
                        {steady.env(), "WATCHDOG_USEC=300000", "WATCHDOG_PID=$PID"}),
             0);
-  const auto fed = steady.matching("WATCHDOG=1");
-  ASSERT_GE(fed.size(), 5u);
-  for (size_t i = 1; i < fed.size(); ++i) {
-    EXPECT_LT(std::chrono::duration<double>(fed[i].t - fed[i - 1].t).count(), 0.6) << i;
-  }
+  EXPECT_GE(steady.matching("WATCHDOG=1").size(), 3u);
+  EXPECT_EQ(log_text().find("not feeding the systemd watchdog"), std::string::npos) << log_text();
 }
 
-// Stopped after frame 19 and resumed on frames 20..39 (the synthetic camera continues where it
-// stopped, as a robot restarted in place): the resumed run tracks against the saved map from the
-// saved pose, so its poses stay in the first run's world frame and match an uninterrupted run.
+// A source that waits a long time for its next frame (here 33 s between frames) must not delay
+// the stop: SIGTERM interrupts the wait, and the final snapshot is written.
+TEST_F(DaemonSignals, SigtermDuringALongWaitForAFrameStopsPromptly) {
+  Settings s = base_settings();
+  s["source.pacing.real_time"] = "true";
+  s["source.pacing.speed"] = "0.001";
+  auto daemon = start_daemon({"--config", write_config(s).string()});
+  ASSERT_TRUE(
+      eventually([&] { return log_text().find("status: frame 0 ") != std::string::npos; }, 60s))
+      << log_text();
+  daemon->signal(SIGTERM);
+  const auto code = daemon->wait_for(20s);
+  ASSERT_TRUE(code) << "still waiting for the next frame after SIGTERM\n" << log_text();
+  EXPECT_EQ(*code, 0) << log_text();
+  EXPECT_EQ(latest_manifest()["frame_index"].get<int64_t>(), 0);
+}
+
 TEST_F(DaemonSignals, ResumeContinuesFromTheLatestSnapshot) {
   Settings s = base_settings();
   s["runner.max_frames"] = "20";

@@ -8,7 +8,9 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -33,21 +35,36 @@ class ChildProcess {
   /// to `log`.
   ChildProcess(const std::vector<std::string>& argv, const std::vector<std::string>& env,
                const std::filesystem::path& log) {
+    // Everything is built before fork(): between fork and exec a child of a multithreaded
+    // process may only make async-signal-safe calls (no allocation).
+    std::vector<std::string> envs;  // this environment, then `env` (a later name replaces)
+    for (char** e = environ; *e != nullptr; ++e) envs.emplace_back(*e);
+    std::string pid_name;  // "NAME=$PID": the digits are written in the child
+    for (const std::string& mine : env) {
+      const std::string name = mine.substr(0, mine.find('=') + 1);
+      std::erase_if(envs, [&](const std::string& e) { return e.rfind(name, 0) == 0; });
+      const bool pid = mine.size() > 5 && mine.compare(mine.size() - 5, 5, "=$PID") == 0;
+      if (pid) pid_name = name;
+      envs.push_back(pid ? name + std::string(20, '\0') : mine);
+    }
+    size_t pid_entry = SIZE_MAX;
+    for (size_t i = 0; i < envs.size() && !pid_name.empty(); ++i) {
+      if (envs[i].rfind(pid_name, 0) == 0) pid_entry = i;
+    }
+    std::vector<char*> args, envp;
+    for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    for (std::string& e : envs) envp.push_back(e.data());
+    args.push_back(nullptr);
+    envp.push_back(nullptr);
+    const std::string log_path = log.string();
     pid_ = fork();
     if (pid_ != 0) return;
-    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (pid_entry != SIZE_MAX)
+      write_digits(getpid(), envp[pid_entry] + std::strlen(envp[pid_entry]));
+    const int fd = open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     dup2(fd, 1);
     dup2(fd, 2);
-    for (const std::string& e : env) {
-      const size_t eq = e.find('=');
-      std::string value = e.substr(eq + 1);
-      if (value == "$PID") value = std::to_string(getpid());
-      setenv(e.substr(0, eq).c_str(), value.c_str(), 1);
-    }
-    std::vector<char*> args;
-    for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-    args.push_back(nullptr);
-    execv(args[0], args.data());
+    execve(args[0], args.data(), envp.data());
     _exit(127);
   }
   ~ChildProcess() {
@@ -81,6 +98,17 @@ class ChildProcess {
   }
 
  private:
+  static void write_digits(long value, char* out) {  // async-signal-safe
+    char digits[24];
+    int n = 0;
+    do {
+      digits[n++] = static_cast<char>('0' + value % 10);
+      value /= 10;
+    } while (value > 0);
+    while (n > 0) *out++ = digits[--n];
+    *out = '\0';
+  }
+
   pid_t pid_ = -1;
   std::optional<int> exit_code_;
 };
