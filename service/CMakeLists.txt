@@ -20,6 +20,7 @@ target_link_libraries(splatmap_runtime PUBLIC splatmap_core splatmap_drivers
 # splatmap_bus: message converters, one file per bus (the transports come with the daemon).
 add_library(splatmap_bus STATIC
   bus/lcm_convert.cpp
+  bus/lcm_map_convert.cpp
   bus/lcm_bus.cpp
   bus/lcmlog_source.cpp
   bus/dds_convert.cpp

@@ -1,17 +1,15 @@
 // The daemon's field table against the structs: every documented member of each config struct
-// is in visit_daemon_config_fields() once, with the same doc text (the scan follows
-// tests/service/test_pipeline_config.cpp's, which does the same for the pipeline alone).
+// is in visit_daemon_config_fields() once, with the same doc text (tests/service/
+// test_pipeline_config.cpp does the same for the pipeline alone, with the same scanner).
 
 #include <gtest/gtest.h>
 
-#include <algorithm>
 #include <filesystem>
-#include <fstream>
 #include <map>
-#include <regex>
 #include <string>
 
 #include "service/config/daemon_config_file.hpp"
+#include "tests/support/config_table_scanner.hpp"
 
 namespace splatmap {
 namespace {
@@ -20,12 +18,7 @@ namespace fs = std::filesystem;
 
 const fs::path kSourceRoot = (fs::path(SPLATMAP_TEST_SOURCE_DIR) / "..").lexically_normal();
 
-struct StructSpec {
-  const char* header;
-  const char* name;
-  const char* prefix;
-};
-constexpr StructSpec kStructs[] = {
+constexpr test::ConfigStructSpec kStructs[] = {
     {"service/daemon/daemon_config.hpp", "DaemonConfig", ""},
     {"drivers/source_factory.hpp", "SourceConfig", "source."},
     {"drivers/dataset/paced_source.hpp", "PacingConfig", "source.pacing."},
@@ -48,52 +41,9 @@ constexpr StructSpec kStructs[] = {
     {"core/raster/rasterizer.hpp", "RasterConfig", "pipeline.raster."},
 };
 
-/// Data members of `spec`'s struct: dotted name -> doc (a `///<` after the member, or `///`
-/// lines above it); members of a config struct type are sections, which must be in kStructs.
-void scan_struct(const StructSpec& spec, std::map<std::string, std::string>& out) {
-  std::ifstream in(kSourceRoot / spec.header);
-  ASSERT_TRUE(in) << spec.header;
-  const std::regex open("^struct " + std::string(spec.name) + " \\{");
-  const std::regex member(
-      R"(^\s*([A-Za-z_][\w:<>]*)\s+([a-z_]\w*)\s*(=[^;]*|\{[^;]*\})?;\s*(///<\s*(.*))?$)");
-  const std::regex continuation(R"(^\s*///<?\s*(.*)$)");
-  std::string line, pending_doc, last;
-  int depth = 0;
-  while (depth == 0 && std::getline(in, line)) depth = std::regex_search(line, open) ? 1 : 0;
-  ASSERT_EQ(depth, 1) << "struct " << spec.name << " not found in " << spec.header;
-  std::smatch m;
-  while (depth > 0 && std::getline(in, line)) {
-    if (depth == 1 && std::regex_match(line, m, member)) {
-      last = spec.prefix + m[2].str();
-      const std::string type = m[1].str();
-      if (type.size() > 6 && type.ends_with("Config")) {
-        const std::string nested = type.substr(type.rfind(':') + 1);
-        const bool scanned = std::any_of(std::begin(kStructs), std::end(kStructs),
-                                         [&](const StructSpec& s) { return nested == s.name; });
-        EXPECT_TRUE(scanned) << last << ": nested config " << type << " is not in kStructs";
-        last.clear();
-      } else {
-        out[last] = m[4].matched ? m[5].str() : pending_doc;
-      }
-      pending_doc.clear();
-    } else if (depth == 1 && std::regex_match(line, m, continuation)) {
-      if (line.find("///<") != std::string::npos && !last.empty()) {
-        out[last] += " " + m[1].str();  // continuation of the previous member's doc
-      } else {
-        pending_doc += (pending_doc.empty() ? "" : " ") + m[1].str();  // doc above a member
-      }
-    } else {
-      last.clear();
-      pending_doc.clear();
-    }
-    depth += static_cast<int>(std::count(line.begin(), line.end(), '{')) -
-             static_cast<int>(std::count(line.begin(), line.end(), '}'));
-  }
-}
-
 TEST(DaemonConfigTable, ListsEveryFieldOfTheStructs) {
   std::map<std::string, std::string> from_headers, from_table;
-  for (const StructSpec& spec : kStructs) scan_struct(spec, from_headers);
+  test::scan_config_structs(kSourceRoot, kStructs, from_headers);
   ASSERT_GT(from_headers.size(), 100u);
   for (const UnlistedConfigField& f : kUnlistedDaemonConfigFields) {
     EXPECT_EQ(from_headers.erase(std::string(f.name)), 1u) << f.name << " is not a field";

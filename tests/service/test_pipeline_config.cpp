@@ -1,12 +1,10 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 #include <map>
-#include <regex>
 #include <set>
 #include <sstream>
 #include <string>
@@ -14,6 +12,7 @@
 #include <vector>
 
 #include "service/config/pipeline_config_file.hpp"
+#include "tests/support/config_table_scanner.hpp"
 
 namespace splatmap {
 namespace {
@@ -251,12 +250,7 @@ TEST(PipelineConfigFile, LoadErrorsNameThePath) {
 // ---- The table against the structs: every `///`-documented member of each config struct is in
 // the table once, with the same doc text (continuation `///<` lines joined by a space).
 
-struct StructSpec {
-  const char* header;
-  const char* name;
-  const char* prefix;
-};
-constexpr StructSpec kStructs[] = {
+constexpr test::ConfigStructSpec kStructs[] = {
     {"core/frame/processed_frame.hpp", "ProcessingConfig", "processing."},
     {"core/tracking/tracker.hpp", "TrackerConfig", "tracking."},
     {"core/tracking/coarse_tracker.hpp", "CoarseTrackerConfig", "tracking.coarse."},
@@ -267,52 +261,9 @@ constexpr StructSpec kStructs[] = {
     {"core/pipeline/slam_pipeline.hpp", "PipelineConfig", ""},
 };
 
-/// Data members of `spec`'s struct: dotted name -> doc; members of a config struct type are
-/// sections, checked to be scanned structs themselves.
-void scan_struct(const StructSpec& spec, std::map<std::string, std::string>& out) {
-  std::ifstream in(kSourceRoot / spec.header);
-  ASSERT_TRUE(in) << spec.header;
-  const std::regex open("^struct " + std::string(spec.name) + " \\{");
-  const std::regex member(
-      R"(^\s*([A-Za-z_][\w:<>]*)\s+([a-z_]\w*)\s*(=[^;]*|\{[^;]*\})?;\s*(///<\s*(.*))?$)");
-  const std::regex continuation(R"(^\s*///<?\s*(.*)$)");
-  std::string line, pending_doc, last;
-  int depth = 0;
-  while (depth == 0 && std::getline(in, line)) depth = std::regex_search(line, open) ? 1 : 0;
-  ASSERT_EQ(depth, 1) << "struct " << spec.name << " not found in " << spec.header;
-  std::smatch m;
-  while (depth > 0 && std::getline(in, line)) {
-    if (depth == 1 && std::regex_match(line, m, member)) {
-      last = spec.prefix + m[2].str();
-      const std::string type = m[1].str();
-      if (type.size() > 6 && type.ends_with("Config")) {
-        const std::string nested = type.substr(type.rfind(':') + 1);
-        const bool scanned = std::any_of(std::begin(kStructs), std::end(kStructs),
-                                         [&](const StructSpec& s) { return nested == s.name; });
-        EXPECT_TRUE(scanned) << last << ": nested config " << type << " is not in kStructs";
-        last.clear();
-      } else {
-        out[last] = m[4].matched ? m[5].str() : pending_doc;
-      }
-      pending_doc.clear();
-    } else if (depth == 1 && std::regex_match(line, m, continuation)) {
-      if (line.find("///<") != std::string::npos && !last.empty()) {
-        out[last] += " " + m[1].str();  // continuation of the previous member's doc
-      } else {
-        pending_doc += (pending_doc.empty() ? "" : " ") + m[1].str();  // doc above a member
-      }
-    } else {
-      last.clear();
-      pending_doc.clear();
-    }
-    depth += static_cast<int>(std::count(line.begin(), line.end(), '{')) -
-             static_cast<int>(std::count(line.begin(), line.end(), '}'));
-  }
-}
-
 TEST(PipelineConfigFile, TableListsEveryFieldOfTheStructs) {
   std::map<std::string, std::string> from_headers, from_table;
-  for (const StructSpec& spec : kStructs) scan_struct(spec, from_headers);
+  test::scan_config_structs(kSourceRoot, kStructs, from_headers);
   for (const UnlistedConfigField& f : kUnlistedConfigFields) {
     EXPECT_EQ(from_headers.erase(std::string(f.name)), 1u) << f.name << " is not a field";
   }

@@ -70,8 +70,13 @@ class DaemonTest : public ::testing::Test {
         {"logging.status_period_s", "0.5"},
         {"publish.map_period_s", "0.2"},
         {"bus.lcm.url", "'file://" + lcm_log().string() + "?mode=w'"},
+        {"bus.dds.domain_id", std::to_string(domain())},
     };
   }
+
+  /// This test process's DDS domain: tests run in parallel must not hear each other's daemons.
+  /// (201..232: the other bus tests use lower domain ids.)
+  static uint32_t domain() { return 201 + static_cast<uint32_t>(getpid()) % 32; }
 
   std::filesystem::path write_config(const Settings& settings, const std::string& name = "c.yaml") {
     const std::filesystem::path path = dir_ / name;

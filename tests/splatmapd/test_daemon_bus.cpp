@@ -128,8 +128,9 @@ TEST_F(DaemonBus, SeparateDdsSubscriberGetsPosesAndTheLatchedSnapshot) {
   Settings s = base_settings();
   s["source.pacing.real_time"] = "true";  // 1.3 s of frames: the subscriber is matched by then
   s["on_source_end"] = "idle";
-  ChildProcess early({SPLATMAP_DDS_PROBE, "--poses", "30", "--timeout-s", "90", "--out",
-                      (dir_ / "early").string()},
+  const std::string domain_id = std::to_string(domain());
+  ChildProcess early({SPLATMAP_DDS_PROBE, "--domain", domain_id, "--poses", "30", "--timeout-s",
+                      "90", "--out", (dir_ / "early").string()},
                      {cyclone_uri()}, dir_ / "early.log");
   auto daemon = start_daemon({"--config", write_config(s).string()});
   const auto early_code = early.wait_for(120s);
@@ -137,8 +138,8 @@ TEST_F(DaemonBus, SeparateDdsSubscriberGetsPosesAndTheLatchedSnapshot) {
   ASSERT_EQ(*early_code, 0) << read_text(dir_ / "early.log");
   ASSERT_TRUE(eventually(
       [&] { return log_text().find("serving the last map") != std::string::npos; }, 60s));
-  ChildProcess late({SPLATMAP_DDS_PROBE, "--poses", "0", "--snapshot", "--timeout-s", "60", "--out",
-                     (dir_ / "late").string()},
+  ChildProcess late({SPLATMAP_DDS_PROBE, "--domain", domain_id, "--poses", "0", "--snapshot",
+                     "--timeout-s", "60", "--out", (dir_ / "late").string()},
                     {cyclone_uri()}, dir_ / "late.log");
   const auto late_code = late.wait_for(90s);
   daemon->signal(SIGTERM);
