@@ -15,5 +15,11 @@
       <MaxAutoParticipantIndex>32</MaxAutoParticipantIndex>
       <Peers><Peer Address="127.0.0.1"/></Peers>
     </Discovery>
+    <!-- Heartbeats every 5 ms (default 100 ms): splatmapd waits for the acks of each map chunk
+         before the next (so a large map does not overflow a subscriber's receive buffer and
+         delay its poses), and the acks come with the heartbeats. -->
+    <Internal>
+      <HeartbeatInterval min="1ms" minsched="1ms">5ms</HeartbeatInterval>
+    </Internal>
   </Domain>
 </CycloneDDS>

@@ -33,7 +33,11 @@
       </Peers>
       -->
     </Discovery>
+    <!-- Heartbeats every 5 ms (default 100 ms): splatmapd waits for the acks of each map chunk
+         before the next (so a large map does not overflow a subscriber's receive buffer and
+         delay its poses), and the acks come with the heartbeats. -->
     <Internal>
+      <HeartbeatInterval min="1ms" minsched="1ms">5ms</HeartbeatInterval>
       <!-- Large socket receive buffer for the map snapshot's bursts (the kernel caps it at
            net.core.rmem_max; raise that with sysctl for maps of millions of Gaussians). -->
       <SocketReceiveBufferSize min="default" max="8MB"/>

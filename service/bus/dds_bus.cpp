@@ -17,6 +17,12 @@ constexpr uint32_t kMaxDomainId = 232;
 constexpr dds_duration_t kStreamMaxBlocking = DDS_MSECS(100);
 /// How long each map write may wait for slow reliable readers (a chunk is megabytes).
 constexpr dds_duration_t kMapMaxBlocking = DDS_SECS(2);
+/// After each map sample (a chunk, the point cloud) the writer waits this long at most for the
+/// readers' acks. A 200k map sent back to back (~14 MB of datagrams) overflowed a subscriber's
+/// UDP receive buffer and delayed its poses behind retransmits (p99 11 ms); paced per chunk,
+/// pose p99 stayed under 3 ms (tests/bench/bench_bus.cpp). The acks come with the next
+/// heartbeat: deploy/cyclonedds/*.xml set HeartbeatInterval to 5 ms (100 ms default).
+constexpr dds_duration_t kMapAckWait = DDS_MSECS(200);
 
 struct WriterQos {
   bool reliable = true;
@@ -187,6 +193,7 @@ Status DdsBus::publish_map(const MapMessage& map) {
   if (s.points_writer != 0) {
     const auto cloud = to_point_cloud(*map.map, map.t_s, s.config.map_frame, s.cloud_buffer);
     if (Status bad = write(s.points_writer, &cloud, "map points")) return bad;
+    dds_wait_for_acks(s.points_writer, kMapAckWait);
   }
   if (s.snapshot_writer == 0) return std::nullopt;
   const auto per_chunk = static_cast<uint32_t>(s.config.snapshot_chunk_gaussians);
@@ -194,6 +201,7 @@ Status DdsBus::publish_map(const MapMessage& map) {
   for (uint32_t i = 0; i < count; ++i) {
     const auto chunk = to_snapshot_chunk(map, s.config.map_frame, per_chunk, i);
     if (Status bad = write(s.snapshot_writer, &chunk, "map snapshot chunk")) return bad;
+    dds_wait_for_acks(s.snapshot_writer, kMapAckWait);
     s.live_chunks = std::max(s.live_chunks, i + 1);
   }
   if (Status bad = s.dispose_chunks(count, s.live_chunks)) return bad;
