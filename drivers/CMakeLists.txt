@@ -9,7 +9,7 @@ target_link_libraries(splatmap_drivers
   PUBLIC splatmap_core
   PRIVATE splatmap_build_flags opencv_imgcodecs yaml-cpp nlohmann_json::nlohmann_json)
 
-foreach(area dataset synthetic)
+foreach(area dataset synthetic camera)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

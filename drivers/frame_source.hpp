@@ -56,6 +56,9 @@ class FrameSource {
   /// every later call too. Used to stop a service promptly. Sources whose next() never waits
   /// long need not override it.
   virtual void interrupt() {}
+  /// A live device's state for the status topic ("streaming", "reconnecting", ...); empty for
+  /// sources without a device. Thread-safe.
+  virtual std::string device_state() const { return {}; }
   virtual const SourceInfo& info() const = 0;
   const SourceStats& stats() const { return stats_; }
 

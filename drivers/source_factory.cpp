@@ -1,5 +1,6 @@
 #include "drivers/source_factory.hpp"
 
+#include "drivers/camera/camera_factory.hpp"
 #include "drivers/synthetic/synthetic_source.hpp"
 
 namespace splatmap {
@@ -20,6 +21,9 @@ Result<std::unique_ptr<FrameSource>> open_unpaced(const SourceConfig& config) {
     if (auto err = config.synthetic.validate()) return *err;
     return std::unique_ptr<FrameSource>(std::make_unique<SyntheticSource>(config.synthetic));
   }
+  if (kind == "v4l2" || kind == "libcamera" || kind == "openni2") {
+    return open_camera_source(spec, config.camera);
+  }
   if ((kind == "tum" || kind == "replica") && arg.empty()) {
     return Error{ErrorCode::kInvalidArgument,
                  "source '" + spec + "' needs a path: " + kind + ":PATH"};
@@ -35,7 +39,9 @@ Result<std::unique_ptr<FrameSource>> open_unpaced(const SourceConfig& config) {
     return upcast(ReplicaSource::open(replica));
   }
   return Error{ErrorCode::kInvalidArgument,
-               "unknown source '" + spec + "' (expected synthetic, tum:PATH or replica:PATH)"};
+               "unknown source '" + spec +
+                   "' (expected synthetic, tum:PATH, replica:PATH, v4l2:COLOR[,DEPTH], "
+                   "libcamera:[ID] or openni2:[URI])"};
 }
 
 }  // namespace
@@ -43,7 +49,10 @@ Result<std::unique_ptr<FrameSource>> open_unpaced(const SourceConfig& config) {
 Result<std::unique_ptr<FrameSource>> open_source(const SourceConfig& config) {
   if (auto err = config.pacing.validate()) return *err;
   auto source = open_unpaced(config);
-  if (!source || !config.pacing.real_time) return source;
+  // A camera paces itself: pacing applies to recordings only.
+  const std::string kind = config.spec.substr(0, config.spec.find(':'));
+  const bool camera = kind == "v4l2" || kind == "libcamera" || kind == "openni2";
+  if (!source || !config.pacing.real_time || camera) return source;
   return std::unique_ptr<FrameSource>(
       std::make_unique<PacedSource>(std::move(source).value(), config.pacing));
 }

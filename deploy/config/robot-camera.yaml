@@ -5,10 +5,12 @@
 # Lists only what it changes; every other key keeps its default (splatmapd.yaml lists them all).
 
 source:
-  # Live camera (V4L2, e.g. a RealSense over UVC): `spec: v4l2:/dev/video0` once the camera
-  # drivers land (issue 6); until then a spec the daemon does not know is rejected as a config
-  # error (exit 78), so this example replays an LCM log instead (--source overrides it).
-  spec: lcmlog:/var/lib/splatmapd/camera.lcmlog
+  # Live camera: a RealSense D4xx over V4L2 (colour node, Z16 depth node; `v4l2-ctl
+  # --list-devices` shows them). README "Cameras" has the intrinsics/extrinsics keys for
+  # unregistered depth; --source overrides this key.
+  spec: v4l2:/dev/video4,/dev/video0
+  camera:
+    on_absent: retry                 # at boot the camera may appear after the daemon starts
 on_source_end: idle                  # a camera does not end; if it stops, keep serving the map
 snapshots:
   keep: 5                            # keep the last 5 snapshots on disk

@@ -15,6 +15,25 @@ source:
     undistort: true                             # Remove lens distortion (colour bilinear, depth and mask nearest) when the camera has any; frames then carry the undistorted camera.
   replica:
     rate_hz: 30.0                               # Frame rate used to stamp frames (t = index / rate_hz), Hz.
+  camera:
+    width: 640                                  # colour width, px
+    height: 480                                 # colour height, px
+    fps: 30.0                                   # frame rate asked for, Hz
+    color_format: "auto"                        # auto (rgb24, yuyv, mjpg, bgr24 in that order), or one
+    color_device: "/dev/video4"                 # V4L2 colour node (v4l2:COLOR overrides)
+    depth_device: "/dev/video2"                 # V4L2 Z16 depth node (v4l2:COLOR,DEPTH overrides)
+    depth_width: 0                              # depth width, px (0 = the colour width)
+    depth_height: 0                             # depth height, px (0 = the colour height)
+    depth_unit_m: 0.001                         # metres per Z16 unit (RealSense D4xx: 0.001)
+    pair_tolerance_s: 0.015                     # largest colour/depth timestamp difference of a pair, s
+    depth_registered: true                      # depth already in the colour camera's frame (aligned)
+    color_intrinsics: ""                        # "fx,fy,cx,cy" of the colour camera ("" = driver default)
+    depth_intrinsics: ""                        # "fx,fy,cx,cy" of the depth camera (unregistered only)
+    depth_to_color: "0,0,0,0,0,0,1"             # depth camera to colour camera "tx,ty,tz,qx,qy,qz,qw" (metres; unregistered only)
+    read_timeout_ms: 1000                       # a stream silent this long counts as stalled, ms
+    reconnect_initial_s: 0.5                    # first wait before reopening a vanished device, s
+    reconnect_max_s: 8.0                        # the wait doubles up to this, s
+    on_absent: "exit"                           # device missing at start: exit (error) or retry
   synthetic:
     num_frames: 300                             # frames delivered before kEnd
     first_frame: 0                              # index of the first frame delivered (e.g. to continue a stopped run)

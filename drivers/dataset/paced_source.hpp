@@ -35,6 +35,7 @@ class PacedSource : public FrameSource {
   /// Ends a wait for the next frame's time at once (and interrupts the inner source).
   void interrupt() override;
   const SourceInfo& info() const override { return inner_->info(); }
+  std::string device_state() const override { return inner_->device_state(); }
 
  private:
   using Clock = std::chrono::steady_clock;

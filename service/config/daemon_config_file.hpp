@@ -70,6 +70,35 @@ void visit_daemon_config_fields(C& c, Visitor&& v) {
   // ReplicaConfig, drivers/dataset/replica_source.hpp (path: see kUnlistedDaemonConfigFields)
   v("source.replica.rate_hz", c.source.replica.rate_hz,
     "Frame rate used to stamp frames (t = index / rate_hz), Hz.");
+  // CameraConfig, drivers/camera/camera_config.hpp
+  const auto camera = [&v](const char* name, auto& field, const char* doc) {
+    v(std::string("source.camera.") + name, field, doc);
+  };
+  auto& k = c.source.camera;
+  camera("width", k.width, "colour width, px");
+  camera("height", k.height, "colour height, px");
+  camera("fps", k.fps, "frame rate asked for, Hz");
+  camera("color_format", k.color_format, "auto (rgb24, yuyv, mjpg, bgr24 in that order), or one");
+  camera("color_device", k.color_device, "V4L2 colour node (v4l2:COLOR overrides)");
+  camera("depth_device", k.depth_device, "V4L2 Z16 depth node (v4l2:COLOR,DEPTH overrides)");
+  camera("depth_width", k.depth_width, "depth width, px (0 = the colour width)");
+  camera("depth_height", k.depth_height, "depth height, px (0 = the colour height)");
+  camera("depth_unit_m", k.depth_unit_m, "metres per Z16 unit (RealSense D4xx: 0.001)");
+  camera("pair_tolerance_s", k.pair_tolerance_s,
+         "largest colour/depth timestamp difference of a pair, s");
+  camera("depth_registered", k.depth_registered,
+         "depth already in the colour camera's frame (aligned)");
+  camera("color_intrinsics", k.color_intrinsics,
+         "\"fx,fy,cx,cy\" of the colour camera (\"\" = driver default)");
+  camera("depth_intrinsics", k.depth_intrinsics,
+         "\"fx,fy,cx,cy\" of the depth camera (unregistered only)");
+  camera("depth_to_color", k.depth_to_color,
+         "depth camera to colour camera \"tx,ty,tz,qx,qy,qz,qw\" (metres; unregistered only)");
+  camera("read_timeout_ms", k.read_timeout_ms, "a stream silent this long counts as stalled, ms");
+  camera("reconnect_initial_s", k.reconnect_initial_s,
+         "first wait before reopening a vanished device, s");
+  camera("reconnect_max_s", k.reconnect_max_s, "the wait doubles up to this, s");
+  camera("on_absent", k.on_absent, "device missing at start: exit (error) or retry");
   // SyntheticConfig, drivers/synthetic/synthetic_config.hpp (camera: unlisted)
   const auto synthetic = [&v](const char* name, auto& field, const char* doc) {
     v(std::string("source.synthetic.") + name, field, doc);

@@ -39,8 +39,9 @@ Status period(const char* field, double value) {
 }
 
 /// Source kinds the daemon opens (drivers/source_factory.hpp and service/bus/lcmlog_source.hpp).
-constexpr std::array<std::string_view, 4> kSourceKinds = {"synthetic",
-                                                          "tum:", "replica:", "lcmlog:"};
+/// Cameras (drivers/camera/camera_factory.hpp): "libcamera:" and "openni2:" may have no argument.
+constexpr std::array<std::string_view, 7> kSourceKinds = {
+    "synthetic", "tum:", "replica:", "lcmlog:", "v4l2:", "libcamera:", "openni2:"};
 
 template <size_t N>
 Status one_of(const char* field, const std::string& value,
@@ -63,8 +64,10 @@ Status validate_source(const SourceConfig& source) {
     return k.back() == ':' ? source.spec.starts_with(k) : source.spec == k;
   });
   if (!known) {
-    return invalid("source.spec must be synthetic, tum:PATH, replica:PATH or lcmlog:FILE, got " +
-                   quoted_config_text(source.spec));
+    return invalid(
+        "source.spec must be synthetic, tum:PATH, replica:PATH, lcmlog:FILE, v4l2:COLOR[,DEPTH], "
+        "libcamera:[ID] or openni2:[URI], got " +
+        quoted_config_text(source.spec));
   }
   if (Status s = in_source("pacing.", source.pacing.validate())) return s;
   // The paths come from the spec ("tum:PATH"); the other fields are checked whichever kind runs.
@@ -74,7 +77,8 @@ Status validate_source(const SourceConfig& source) {
   ReplicaConfig replica = source.replica;
   if (replica.path.empty()) replica.path = "-";
   if (Status s = in_source("replica.", replica.validate())) return s;
-  return in_source("synthetic.", source.synthetic.validate());
+  if (Status s = in_source("synthetic.", source.synthetic.validate())) return s;
+  return in_section("source.", source.camera.validate());
 }
 
 Status validate_runner(const RunnerConfig& runner) {

@@ -39,8 +39,11 @@ struct PublishConfig {
 struct DaemonConfig {
   /// source.spec etc.; --source overrides source.spec. Replays are paced in real time, like a
   /// camera (source.pacing.real_time = false processes a log as fast as possible).
-  SourceConfig source{
-      .synthetic = {}, .tum = {}, .replica = {}, .pacing = {.real_time = true, .speed = 1.0}};
+  SourceConfig source{.synthetic = {},
+                      .tum = {},
+                      .replica = {},
+                      .camera = {},
+                      .pacing = {.real_time = true, .speed = 1.0}};
   /// what to do at the end of a finite source: exit, idle or loop
   OnSourceEnd on_source_end = OnSourceEnd::kExit;
   /// Live-like by default: capture -> drop-oldest queue, so tracking always gets the newest frame.

@@ -85,6 +85,9 @@ bus::StatusMessage make_status(Daemon::State& s) {
   m.errors = s.errors + (s.publisher ? s.publisher->errors() : 0);
   m.source = s.source_name;
   m.source_state = s.source_state;
+  if (s.source != nullptr && s.source_state == "streaming") {  // a camera: its own state
+    if (std::string device = s.source->device_state(); !device.empty()) m.source_state = device;
+  }
   return m;
 }
 

@@ -89,7 +89,8 @@ std::vector<T> candidates(const T& v) {
             "debug",
             "console",
             "memq://",
-            "tum:/data/a \"quoted\" # path"};
+            "tum:/data/a \"quoted\" # path", "yuyv", "retry", "500,500,320,240",
+            "0.1,0,0,0,0,0,1"};
   } else if constexpr (std::is_same_v<T, std::optional<double>>) {
     return {v ? std::optional<double>() : std::optional<double>(1.0 / 3.0)};
   } else if constexpr (std::is_same_v<T, OnSourceEnd>) {

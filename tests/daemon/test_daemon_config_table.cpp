@@ -25,6 +25,7 @@ constexpr test::ConfigStructSpec kStructs[] = {
     {"drivers/dataset/tum_source.hpp", "TumConfig", "source.tum."},
     {"drivers/dataset/replica_source.hpp", "ReplicaConfig", "source.replica."},
     {"drivers/synthetic/synthetic_config.hpp", "SyntheticConfig", "source.synthetic."},
+    {"drivers/camera/camera_config.hpp", "CameraConfig", "source.camera."},
     {"service/runtime/slam_runner.hpp", "RunnerConfig", "runner."},
     {"service/bus/dds_bus.hpp", "DdsConfig", "bus.dds."},
     {"service/bus/lcm_bus.hpp", "LcmConfig", "bus.lcm."},

@@ -113,5 +113,31 @@ TEST_F(DaemonCli, RunsWithNeitherBus) {
   EXPECT_TRUE(std::filesystem::exists(state_dir() / "snapshots" / "latest")) << log_text();
 }
 
+// A camera that is not there: with on_absent exit the daemon stops at once naming the device;
+// with retry it keeps running (reconnecting, shown on the status channel) until stopped.
+TEST_F(DaemonCli, AbsentCameraExitsOrRetriesAsConfigured) {
+  const std::string color = (dir_ / "video_missing0").string();
+  const std::string depth = (dir_ / "video_missing1").string();
+  Settings s = base_settings();
+  s["source.spec"] = "'v4l2:" + color + "," + depth + "'";
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_EQ(run_daemon({"--config", write_config(s).string()}, {}, std::chrono::seconds(30)), 1);
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(30));
+  EXPECT_NE(log_text().find(color), std::string::npos) << log_text();
+
+  s["source.camera.on_absent"] = "retry";
+  s["source.camera.reconnect_initial_s"] = "0.1";
+  s["source.camera.reconnect_max_s"] = "0.2";
+  auto daemon = start_daemon({"--config", write_config(s).string()});
+  ASSERT_TRUE(eventually([&] { return log_text().find("reconnecting") != std::string::npos; },
+                         std::chrono::seconds(30)))
+      << log_text();
+  EXPECT_TRUE(daemon->running());
+  daemon->signal(SIGTERM);
+  const auto code = daemon->wait_for(std::chrono::seconds(30));
+  ASSERT_TRUE(code) << log_text();
+  EXPECT_EQ(*code, 0) << log_text();
+}
+
 }  // namespace
 }  // namespace splatmap::test
