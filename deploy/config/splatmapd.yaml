@@ -34,6 +34,7 @@ source:
     reconnect_initial_s: 0.5                    # first wait before reopening a vanished device, s
     reconnect_max_s: 8.0                        # the wait doubles up to this, s
     on_absent: "exit"                           # device missing at start: exit (error) or retry
+    playback_speed: 1.0                         # openni2 .oni files: 1 = real time, 2 = twice; 0 = no waiting
   synthetic:
     num_frames: 300                             # frames delivered before kEnd
     first_frame: 0                              # index of the first frame delivered (e.g. to continue a stopped run)

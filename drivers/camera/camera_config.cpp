@@ -132,6 +132,9 @@ Status CameraConfig::validate() const {
   if (!one_of(on_absent, {"exit", "retry"})) {
     return bad_text("on_absent", "exit or retry", on_absent);
   }
+  if (!(std::isfinite(playback_speed) && playback_speed >= 0.0)) {
+    return bad("playback_speed", "finite and >= 0", playback_speed);
+  }
   return std::nullopt;
 }
 

@@ -31,6 +31,7 @@ struct CameraConfig {
   double reconnect_initial_s = 0.5;  ///< first wait before reopening a vanished device, s
   double reconnect_max_s = 8.0;      ///< the wait doubles up to this, s
   std::string on_absent = "exit";    ///< device missing at start: exit (error) or retry
+  double playback_speed = 1.0;  ///< openni2 .oni files: 1 = real time, 2 = twice; 0 = no waiting
 
   /// Errors name the field ("camera.fps must be > 0, got 0").
   Status validate() const;

@@ -14,9 +14,11 @@ constexpr double kMinDeterminant = 1e-6;   // neighbour offsets (colour px^2) sp
 
 /// [H_d, W_d] CV_64FC3 (u_c, v_c, 1/z_c) of each depth pixel in the colour camera; 1/z_c = 0
 /// where the depth is invalid or the point is behind the colour camera.
-cv::Mat warp_points(const cv::Mat& depth_m, const PinholeCamera& depth_camera,
-                    const PinholeCamera& color_camera, const SE3& T_c_d) {
-  cv::Mat warped(depth_m.size(), CV_64FC3, cv::Scalar::all(0.0));
+/// `warped` is reused when its size matches (the per-frame scratch of the caller's thread).
+void warp_points(const cv::Mat& depth_m, const PinholeCamera& depth_camera,
+                 const PinholeCamera& color_camera, const SE3& T_c_d, cv::Mat& warped) {
+  warped.create(depth_m.size(), CV_64FC3);
+  warped.setTo(cv::Scalar::all(0.0));
   const Eigen::Matrix3d R_c_d = T_c_d.rotation_matrix();
   const Eigen::Vector3d& t_c_d = T_c_d.translation();
   for (int v = 0; v < depth_m.rows; ++v) {
@@ -31,7 +33,6 @@ cv::Mat warp_points(const cv::Mat& depth_m, const PinholeCamera& depth_camera,
       out[u] = cv::Vec3d(px.x(), px.y(), 1.0 / p_c.z());
     }
   }
-  return warped;
 }
 
 /// Offset (du, dv, dw) from depth pixel (u, v) to a neighbour along `axis` (0: u, 1: v) on the
@@ -70,7 +71,9 @@ void register_depth_to_color(const cv::Mat& depth_m, const PinholeCamera& depth_
   SPLATMAP_CHECK(depth_m.type() == CV_32FC1, "register_depth_to_color: depth must be CV_32FC1");
   SPLATMAP_CHECK(depth_m.cols == depth_camera.width && depth_m.rows == depth_camera.height,
                  "register_depth_to_color: depth size differs from the depth camera's");
-  const cv::Mat warped = warp_points(depth_m, depth_camera, color_camera, T_c_d);
+  // A camera source registers every frame on its capture thread: no allocation per frame.
+  thread_local cv::Mat warped;
+  warp_points(depth_m, depth_camera, color_camera, T_c_d, warped);
   out_depth_m.create(color_camera.height, color_camera.width, CV_32FC1);
   out_depth_m.setTo(0.0f);
   for (int v = 0; v < warped.rows; ++v) {

@@ -156,7 +156,10 @@ Status Openni2Source::open(const std::string& uri, const CameraConfig& config) {
   }
   is_file_ = device_.isFile();
   if (is_file_ && device_.getPlaybackControl() != nullptr) {
-    device_.getPlaybackControl()->setSpeed(1.0f);
+    // OpenNI: speed -1 delivers the recording's frames as fast as they are read.
+    const float speed =
+        config_.playback_speed > 0.0 ? static_cast<float>(config_.playback_speed) : -1.0f;
+    device_.getPlaybackControl()->setSpeed(speed);
     device_.getPlaybackControl()->setRepeatEnabled(false);
   }
   if (Status s = open_stream(depth_, openni::SENSOR_DEPTH,

@@ -99,6 +99,8 @@ void visit_daemon_config_fields(C& c, Visitor&& v) {
          "first wait before reopening a vanished device, s");
   camera("reconnect_max_s", k.reconnect_max_s, "the wait doubles up to this, s");
   camera("on_absent", k.on_absent, "device missing at start: exit (error) or retry");
+  camera("playback_speed", k.playback_speed,
+         "openni2 .oni files: 1 = real time, 2 = twice; 0 = no waiting");
   // SyntheticConfig, drivers/synthetic/synthetic_config.hpp (camera: unlisted)
   const auto synthetic = [&v](const char* name, auto& field, const char* doc) {
     v(std::string("source.synthetic.") + name, field, doc);

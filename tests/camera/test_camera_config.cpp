@@ -45,6 +45,7 @@ TEST(CameraConfig, EveryFieldIsChecked) {
       {[](CameraConfig& c) { c.reconnect_initial_s = 0; }, "camera.reconnect_initial_s must be"},
       {[](CameraConfig& c) { c.reconnect_max_s = 0.1; }, "camera.reconnect_max_s must be"},
       {[](CameraConfig& c) { c.on_absent = "wait"; }, "camera.on_absent must be exit or retry"},
+      {[](CameraConfig& c) { c.playback_speed = -1.0; }, "camera.playback_speed must be"},
   };
   for (const Case& c : cases) {
     CameraConfig config;
