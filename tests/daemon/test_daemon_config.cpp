@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "service/config/daemon_config_file.hpp"
+#include "tests/support/generated_file.hpp"
 
 namespace splatmap {
 namespace {
@@ -89,7 +90,10 @@ std::vector<T> candidates(const T& v) {
             "debug",
             "console",
             "memq://",
-            "tum:/data/a \"quoted\" # path", "yuyv", "retry", "500,500,320,240",
+            "tum:/data/a \"quoted\" # path",
+            "yuyv",
+            "retry",
+            "500,500,320,240",
             "0.1,0,0,0,0,0,1"};
   } else if constexpr (std::is_same_v<T, std::optional<double>>) {
     return {v ? std::optional<double>() : std::optional<double>(1.0 / 3.0)};
@@ -255,17 +259,8 @@ TEST(DaemonConfigFile, BadEnumTypeAndKeysAreNamed) {
 
 TEST(DaemonConfigFile, DeployFileIsTheDefaults) {
   const fs::path path = kSourceRoot / "deploy/config/splatmapd.yaml";
-  const std::string expected = format_daemon_config(DaemonConfig{});
-  std::ifstream in(path);  // a missing file reads as empty: the message below says what to write
-  const std::string actual((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (actual != expected) {
-    const fs::path fresh = fs::temp_directory_path() / "splatmapd.yaml.expected";
-    std::ofstream(fresh) << expected;
-    ADD_FAILURE() << path << " differs from format_daemon_config(DaemonConfig{}); after "
-                  << "changing a default regenerate it: cp " << fresh << " " << path
-                  << "\n--- expected text:\n"
-                  << expected;
-  }
+  test::expect_generated_file(path, format_daemon_config(DaemonConfig{}), "splatmapd.yaml.expected",
+                              "format_daemon_config(DaemonConfig{})");
   Result<DaemonConfig> loaded = load_daemon_config_file(path);
   ASSERT_TRUE(loaded.ok()) << loaded.error().to_string();
   expect_same_fields(DaemonConfig{}, *loaded);

@@ -13,6 +13,7 @@
 
 #include "service/config/pipeline_config_file.hpp"
 #include "tests/support/config_table_scanner.hpp"
+#include "tests/support/generated_file.hpp"
 
 namespace splatmap {
 namespace {
@@ -210,17 +211,9 @@ TEST(PipelineConfigFile, SyntaxErrorGivesTheLine) {
 
 TEST(PipelineConfigFile, DeployFileIsTheDefaults) {
   const fs::path path = kSourceRoot / "deploy/config/slam.yaml";
-  const std::string expected = format_pipeline_config(PipelineConfig{});
-  std::ifstream in(path);  // a missing file reads as empty: the message below says what to write
-  const std::string actual((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (actual != expected) {
-    const fs::path fresh = fs::temp_directory_path() / "splatmap_slam.yaml.expected";
-    std::ofstream(fresh) << expected;
-    ADD_FAILURE() << path << " differs from format_pipeline_config(PipelineConfig{}); after "
-                  << "changing a default regenerate it: cp " << fresh << " " << path
-                  << "\n--- expected text:\n"
-                  << expected;
-  }
+  test::expect_generated_file(path, format_pipeline_config(PipelineConfig{}),
+                              "splatmap_slam.yaml.expected",
+                              "format_pipeline_config(PipelineConfig{})");
   Result<PipelineConfig> loaded = load_pipeline_config_file(path);
   ASSERT_TRUE(loaded.ok()) << loaded.error().to_string();
   expect_same_fields(PipelineConfig{}, *loaded);

@@ -5,10 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -85,6 +87,18 @@ class DaemonTest : public ::testing::Test {
   }
 
   std::filesystem::path state_dir() const { return dir_ / "state"; }
+
+  /// The snapshot folder that <state>/snapshots/latest names.
+  static std::filesystem::path latest_snapshot(const std::filesystem::path& state) {
+    const auto snaps = state / "snapshots";
+    std::string name = read_text(snaps / "latest");
+    while (!name.empty() && std::isspace(static_cast<unsigned char>(name.back()))) name.pop_back();
+    return snaps / name;
+  }
+  std::filesystem::path latest_dir() const { return latest_snapshot(state_dir()); }
+  nlohmann::json latest_manifest() const {
+    return nlohmann::json::parse(read_text(latest_dir() / "manifest.json"));
+  }
   std::filesystem::path lcm_log() const { return dir_ / "bus.lcmlog"; }
   std::filesystem::path log_path(const std::string& name = "daemon.log") const {
     return dir_ / name;

@@ -59,15 +59,7 @@ LcmCapture read_lcm_log(const std::filesystem::path& path) {
 
 class DaemonBus : public DaemonTest {
  protected:
-  std::filesystem::path latest_dir() const {
-    const auto snaps = state_dir() / "snapshots";
-    std::string name = read_text(snaps / "latest");
-    while (!name.empty() && std::isspace(static_cast<unsigned char>(name.back()))) name.pop_back();
-    return snaps / name;
-  }
-  nlohmann::json manifest() const {
-    return nlohmann::json::parse(read_text(latest_dir() / "manifest.json"));
-  }
+  nlohmann::json manifest() const { return latest_manifest(); }
   Trajectory snapshot_trajectory() const {
     auto t = parse_tum_trajectory(read_text(latest_dir() / "trajectory.txt"));
     EXPECT_TRUE(t) << t.error().to_string();

@@ -16,21 +16,7 @@ namespace {
 
 using namespace std::chrono_literals;
 
-class DaemonSignals : public DaemonTest {
- protected:
-  nlohmann::json latest_manifest() const {
-    const auto snaps = state_dir() / "snapshots";
-    std::string name = read_text(snaps / "latest");
-    while (!name.empty() && (name.back() == '\n' || name.back() == ' ')) name.pop_back();
-    return nlohmann::json::parse(read_text(snaps / name / "manifest.json"));
-  }
-  std::filesystem::path latest_dir() const {
-    const auto snaps = state_dir() / "snapshots";
-    std::string name = read_text(snaps / "latest");
-    while (!name.empty() && (name.back() == '\n' || name.back() == ' ')) name.pop_back();
-    return snaps / name;
-  }
-};
+class DaemonSignals : public DaemonTest {};
 
 TEST_F(DaemonSignals, SigtermMidRunLeavesACompleteSnapshot) {
   Settings s = base_settings();
@@ -166,10 +152,8 @@ TEST_F(DaemonSignals, ResumeContinuesFromTheLatestSnapshot) {
   Settings whole = base_settings();  // the reference: frames 0..39 in one run
   whole["snapshots.state_dir"] = "'" + (dir_ / "whole").string() + "'";
   ASSERT_EQ(run_daemon({"--config", write_config(whole).string()}), 0) << log_text();
-  std::string name = read_text(dir_ / "whole" / "snapshots" / "latest");
-  while (!name.empty() && std::isspace(static_cast<unsigned char>(name.back()))) name.pop_back();
   const auto reference =
-      parse_tum_trajectory(read_text(dir_ / "whole" / "snapshots" / name / "trajectory.txt"));
+      parse_tum_trajectory(read_text(latest_snapshot(dir_ / "whole") / "trajectory.txt"));
   ASSERT_TRUE(reference && reference->size() == 40u);
   for (size_t i = 20; i < 40; ++i) {
     const double dt =
