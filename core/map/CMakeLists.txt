@@ -1,4 +1,5 @@
 target_sources(splatmap_core PRIVATE
+  covariance_factor.cpp
   gaussian_map.cpp
   ply_codec.cpp
   ply_header.cpp

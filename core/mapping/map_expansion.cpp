@@ -106,8 +106,10 @@ int64_t seed_missing_depth(const Keyframe& keyframe, const DepthSeedingConfig& s
   }
   if (to_seed == 0) return 0;
   const size_t before = map.size();
+  DepthSeedingConfig guessed = seeding;
+  guessed.surfels = false;  // a guessed depth has no surface orientation
   const int64_t added =
-      seed_gaussians_from_depth(filled, keyframe.T_w_c, seeding, keyframe.id, map, skip);
+      seed_gaussians_from_depth(filled, keyframe.T_w_c, guessed, keyframe.id, map, skip);
   std::fill(map.stats().depth_guessed.begin() + static_cast<std::ptrdiff_t>(before),
             map.stats().depth_guessed.end(), uint8_t{1});
   return added;

@@ -185,6 +185,8 @@ int64_t Mapper::expand(const Keyframe& kf) {
   DepthSeedingConfig seeding;
   seeding.pixel_stride = config_.seed_pixel_stride;
   seeding.scale_factor = config_.seed_scale_factor;
+  seeding.surfels = config_.seed_surfels;
+  seeding.thickness_ratio = config_.seed_thickness_ratio;
   seeding.initial_opacity = config_.seed_opacity;
   seeding.min_depth_m = kSeedMinDepthM;
   seeding.max_depth_m = kSeedMaxDepthM;

@@ -38,6 +38,9 @@ Status validate_expansion_and_deletion(const MapperConfig& c) {
   if (!finite_positive(c.seed_scale_factor)) {
     return bad("seed_scale_factor", "finite and > 0", c.seed_scale_factor);
   }
+  if (!(c.seed_thickness_ratio > 0.0 && c.seed_thickness_ratio <= 1.0)) {
+    return bad("seed_thickness_ratio", "in (0, 1]", c.seed_thickness_ratio);
+  }
   if (!(c.seed_opacity > 0.0 && c.seed_opacity < 1.0)) {
     return bad("seed_opacity", "in (0, 1)", c.seed_opacity);
   }

@@ -70,25 +70,25 @@ double isotropy_loss(const GaussianMap& map, std::span<const uint8_t> active, do
   size_t count = 0;
   for (uint8_t a : active) count += a != 0;
   if (count == 0 || weight == 0.0) return 0.0;
-  const float k = static_cast<float>(weight / (3.0 * static_cast<double>(count)));
+  const float k = static_cast<float>(weight / (2.0 * static_cast<double>(count)));
   const std::span<const float> log_s = map.log_scales();
   double sum = 0.0;
   for (size_t i = 0; i < n; ++i) {
     if (active[i] == 0) continue;
-    float s[3];
-    for (int j = 0; j < 3; ++j) s[j] = std::exp(log_s[3 * i + j]);
-    const float mean = (s[0] + s[1] + s[2]) / 3.0f;
-    float sgn[3];
-    for (int j = 0; j < 3; ++j) {
-      sum += std::abs(s[j] - mean);
-      sgn[j] = sign(s[j] - mean);
-    }
-    // d/ds_j sum_k |s_k - mean| = sgn_j - mean_k(sgn_k); chain rule ds_j/dlog_s_j = s_j.
+    // The two largest axes (the footprint); the smallest, a surfel's thickness, is free.
+    const float* l = &log_s[3 * i];
+    const int small = (l[0] <= l[1] && l[0] <= l[2]) ? 0 : (l[1] <= l[2] ? 1 : 2);
+    const int a = small == 0 ? 1 : 0;
+    const int b = small == 2 ? 1 : 2;
+    const float sa = std::exp(l[a]), sb = std::exp(l[b]);
+    // sum_{j in {a, b}} |s_j - (s_a + s_b) / 2| = |s_a - s_b|.
+    sum += std::abs(sa - sb);
     if (v_log_scales == nullptr) continue;
-    const float sgn_mean = (sgn[0] + sgn[1] + sgn[2]) / 3.0f;
-    for (int j = 0; j < 3; ++j) (*v_log_scales)[3 * i + j] += k * (sgn[j] - sgn_mean) * s[j];
+    const float sgn = sign(sa - sb);
+    (*v_log_scales)[3 * i + a] += k * sgn * sa;  // chain rule ds/dlog_s = s
+    (*v_log_scales)[3 * i + b] -= k * sgn * sb;
   }
-  return weight * sum / (3.0 * static_cast<double>(count));
+  return weight * sum / (2.0 * static_cast<double>(count));
 }
 
 void render_to_rgb8(const raster::RenderOutput& render, cv::Mat& out) {

@@ -1,7 +1,7 @@
 #pragma once
 // Keyframe selection: a tracked frame becomes a keyframe when the camera has moved or turned
 // enough since the last keyframe, when the map covers too little of it (the coarse tracker's
-// inlier ratio is the overlap measure), or when max_interval frames have passed (GS-SLAM uses
+// overlap, associated / valid-depth pixels, is the measure), or when max_interval frames have passed (GS-SLAM uses
 // mu_k = 5 on TUM RGB-D).
 
 #include <cstdint>
@@ -15,9 +15,9 @@ namespace splatmap {
 struct KeyframeConfig {
   double max_translation_m = 0.08;  ///< new keyframe after this much motion, metres
   double max_rotation_deg = 8.0;    ///< ... or this much rotation, degrees
-  double min_overlap = 0.85;        ///< ... or when the inlier ratio drops below this, [0, 1]
+  double min_overlap = 0.85;        ///< ... or when the overlap drops below this, [0, 1]
   int max_interval = 5;             ///< ... or after this many frames (>= 1)
-  double urgent_overlap = 0.5;      ///< below this inlier ratio a keyframe interrupts mapping
+  double urgent_overlap = 0.5;      ///< below this overlap a keyframe interrupts mapping
                                     ///< of the previous one, [0, min_overlap]
 
   /// Checks the fields; the error names the field (prefix "keyframes.") and its bound.

@@ -51,17 +51,23 @@ FrameResult SlamPipeline::track(const RgbdFrame& frame) {
   out.t_s = frame.t_s;
   prepare_frame(frame, config_.processing, frame_);  // masks enter here as frame_.weight
   out.timings.prepare_ms = ms_since(t0);
-  const std::shared_ptr<const GaussianMap> map = map_snapshot();
+  int map_segment = 0;
+  const std::shared_ptr<const GaussianMap> map = tracking_map(&map_segment);
   if (!map) {  // initialisation: the first frame becomes keyframe 0 at the identity pose
     out.state = TrackingState::kInitializing;
     if (!initialised_) {
       initialised_ = true;
       tracker_.reset(SE3::identity(), frame.t_s);
-      selector_.force(SE3::identity());
-      keyframe_poses_.push_back(SE3::identity());
-      pending_ = Keyframe{next_keyframe_id_++, frame_.clone(), SE3::identity()};
+      begin_segment(0, SE3::identity(), nullptr);
       out.is_keyframe = true;
     }
+    out.timings.track_ms = ms_since(t0);
+    return out;
+  }
+  out.segment = segment_;
+  if (map_segment != segment_) {  // the segment's first keyframe is not mapped yet
+    out.T_w_c = tracker_.last_good_pose();
+    out.state = TrackingState::kLost;
     out.timings.track_ms = ms_since(t0);
     return out;
   }
@@ -77,19 +83,87 @@ FrameResult SlamPipeline::track(const RgbdFrame& frame) {
     const std::lock_guard<std::mutex> lock(map_mutex_);
     out.map_version = map_version_;
   }
+  if (tracked.state == TrackingState::kLost) {
+    handle_lost(map, out);
+  } else if (tracked.state == TrackingState::kRecovered) {
+    kept_cursor_ = 0;
+  }
   // While lost the map is not updated: no keyframes.
   const bool mapping_idle = keyframes_mapped_.load() == next_keyframe_id_;
-  const bool urgent = out.quality.inlier_ratio < config_.keyframes.urgent_overlap &&
+  const bool urgent = out.quality.overlap < config_.keyframes.urgent_overlap &&
                       keyframes_started_.load() == next_keyframe_id_;
-  if (tracked.state != TrackingState::kLost && (mapping_idle || urgent) &&
+  if (!out.is_keyframe && out.state != TrackingState::kLost && (mapping_idle || urgent) &&
       selector_.select(out.T_w_c, out.quality)) {
     if (!mapping_idle) keyframe_waiting_.store(true);
     keyframe_poses_.push_back(out.T_w_c);
-    pending_ = Keyframe{next_keyframe_id_++, frame_.clone(), out.T_w_c};
+    pending_ = make_keyframe(out.T_w_c);
     out.is_keyframe = true;
   }
   out.timings.track_ms = ms_since(t0);
   return out;
+}
+
+void SlamPipeline::handle_lost(const std::shared_ptr<const GaussianMap>& map, FrameResult& out) {
+  if (kept_) {
+    TrackingResult r;
+    if (tracker_.relocalise(frame_, *kept_->map, kept_->keyframe_poses, &kept_cursor_, r)) {
+      // Back to the kept map; the interim segment is dropped.
+      KeptSegment kept = std::move(*kept_);
+      kept_.reset();
+      kept_cursor_ = 0;
+      keyframe_poses_ = std::move(kept.keyframe_poses);
+      tracker_.reset(r.T_w_c, frame_.t_s);
+      begin_segment(kept.segment, r.T_w_c, std::move(kept.map));
+      out.T_w_c = r.T_w_c;
+      out.quality = r.quality;
+      out.state = TrackingState::kRecovered;
+      out.segment = segment_;
+      out.is_keyframe = true;
+      return;
+    }
+  }
+  if (frame_.t_s - tracker_.last_good_t_s() <= config_.tracking.reinit_after_s) return;
+  // Keep the map with more keyframes for a later relocalisation.
+  if (!kept_ || keyframe_poses_.size() >= kept_->keyframe_poses.size()) {
+    kept_ = KeptSegment{map, std::move(keyframe_poses_), segment_};
+    kept_cursor_ = 0;
+  }
+  keyframe_poses_.clear();
+  const SE3 start = tracker_.last_good_pose();
+  tracker_.reset(start, frame_.t_s);
+  ++segments_started_;
+  begin_segment(segments_started_, start, nullptr);
+  out.T_w_c = start;
+  out.state = TrackingState::kNewSegment;
+  out.segment = segment_;
+  out.is_keyframe = true;
+}
+
+void SlamPipeline::begin_segment(int segment, const SE3& T_w_c,
+                                 std::shared_ptr<const GaussianMap> start_map) {
+  segment_ = segment;
+  selector_.force(T_w_c);
+  keyframe_poses_.push_back(T_w_c);
+  if (keyframes_mapped_.load() != next_keyframe_id_) keyframe_waiting_.store(true);
+  Keyframe kf = make_keyframe(T_w_c);
+  kf.starts_segment = true;
+  kf.start_map = std::move(start_map);
+  pending_ = std::move(kf);
+}
+
+Keyframe SlamPipeline::make_keyframe(const SE3& T_w_c) {
+  Keyframe kf;
+  kf.id = next_keyframe_id_++;
+  kf.frame = frame_.clone();
+  kf.T_w_c = T_w_c;
+  kf.segment = segment_;
+  return kf;
+}
+
+std::shared_ptr<const GaussianMap> SlamPipeline::tracking_map(int* segment) const {
+  const std::lock_guard<std::mutex> lock(map_mutex_);
+  *segment = published_segment_;
+  return published_;
 }
 
 std::optional<Keyframe> SlamPipeline::take_keyframe() {
@@ -102,6 +176,11 @@ MappingResult SlamPipeline::map(Keyframe keyframe) {
   const int64_t id = keyframe.id;
   keyframes_started_.store(id + 1);
   keyframe_waiting_.store(false);
+  if (keyframe.starts_segment) {
+    mapper_.restore(keyframe.start_map ? GaussianMap(*keyframe.start_map)
+                                       : GaussianMap(mapper_.map().sh_degree()));
+    mapper_segment_ = keyframe.segment;
+  }
   // Tracking gets the new geometry as soon as it exists, then the optimised map.
   MappingResult result = mapper_.add_keyframe(std::move(keyframe), [this] { publish_map(); });
   publish_map();
@@ -158,6 +237,7 @@ void SlamPipeline::publish_map() {
   const std::lock_guard<std::mutex> lock(map_mutex_);
   spare_ = std::const_pointer_cast<GaussianMap>(published_);
   published_ = std::move(next);
+  published_segment_ = mapper_segment_;
   ++map_version_;
 }
 

@@ -6,6 +6,17 @@
 // are safe to call concurrently; each side must be driven by one thread. Tracking always renders
 // the latest published map, so mapping never blocks it. process() runs both in turn
 // (deterministic: used by tests and by offline runs that ask for it).
+//
+// Never lost forever: a lost frame is relocalised against the keyframes of the current map
+// (tracker.hpp) and, when that fails, of the map segment kept from before (below). When tracking
+// stays lost for tracking.reinit_after_s, a new map segment starts: the current map is kept
+// (at most one kept segment: the one with more keyframes), the frame becomes the first keyframe
+// of a fresh map at the last good pose (state new_segment) and tracking goes on in it. A later
+// lost frame that relocalises against the kept map switches back to it (state recovered), so the
+// trajectory returns to the kept map's frame; the interim segment is dropped. Segment changes
+// travel to the mapping side with their keyframe (Keyframe::starts_segment), so they are
+// ordered with the mapping work; until that keyframe is mapped, frames are reported lost at the
+// segment's start pose.
 
 #include <atomic>
 #include <cstdint>
@@ -56,6 +67,7 @@ struct FrameResult {
   bool is_keyframe = false;
   int64_t map_size = 0;     ///< Gaussians in the map tracking used
   int64_t map_version = 0;  ///< publication count of that map (0 = none yet)
+  int segment = 0;          ///< map segment of the pose (a new one after reinit_after_s lost)
   StageTimings timings;
 };
 
@@ -94,12 +106,30 @@ class SlamPipeline {
   /// The latest published map (thread-safe); null before the first keyframe is mapped.
   /// `version`, if given, receives its publication count (0 = none yet).
   std::shared_ptr<const GaussianMap> map_snapshot(int64_t* version = nullptr) const;
+  /// Map segments started so far after the first (tracking side).
+  int segments_started() const { return segments_started_; }
   /// The last frame track() prepared (tracking side).
   const ProcessedFrame& last_frame() const { return frame_; }
   const PipelineConfig& config() const { return config_; }
 
  private:
   void publish_map();
+  /// Tracking side: the published map and the segment it belongs to.
+  std::shared_ptr<const GaussianMap> tracking_map(int* segment) const;
+  /// Tracking side: a keyframe of `frame_` at T_w_c in the current segment, with the next id.
+  Keyframe make_keyframe(const SE3& T_w_c);
+  /// Tracking side: queues `frame_` as the first keyframe of `segment` at T_w_c.
+  void begin_segment(int segment, const SE3& T_w_c, std::shared_ptr<const GaussianMap> start_map);
+  /// Tracking side, after a lost frame: relocalise against the kept segment or start a new
+  /// one (header comment). Updates `out`.
+  void handle_lost(const std::shared_ptr<const GaussianMap>& map, FrameResult& out);
+
+  /// A map segment kept for relocalisation.
+  struct KeptSegment {
+    std::shared_ptr<const GaussianMap> map;
+    std::vector<SE3> keyframe_poses;
+    int segment = 0;
+  };
 
   PipelineConfig config_;
   // Tracking side.
@@ -113,6 +143,10 @@ class SlamPipeline {
   std::atomic<int64_t> keyframes_started_{0};  // last keyframe id map() began + 1
   std::atomic<int64_t> keyframes_mapped_{0};   // last keyframe id map() finished + 1
   std::atomic<bool> keyframe_waiting_{false};  // interrupts the mapper's optimisation
+  int segment_ = 0;                 // segment tracking is in
+  int segments_started_ = 0;        // segments started after the first
+  std::optional<KeptSegment> kept_;  // the segment kept for relocalisation
+  int kept_cursor_ = 0;             // keyframes of kept_ tried in this lost episode
   // Mapping side.
   Mapper mapper_;
   // Shared: the published map.
@@ -120,6 +154,8 @@ class SlamPipeline {
   std::shared_ptr<const GaussianMap> published_;
   std::shared_ptr<GaussianMap> spare_;  // the previous publication, reused when nobody holds it
   int64_t map_version_ = 0;
+  int published_segment_ = 0;  // segment of published_
+  int mapper_segment_ = 0;     // mapping side: segment the mapper's map belongs to
 };
 
 }  // namespace splatmap

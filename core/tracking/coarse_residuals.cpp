@@ -39,6 +39,7 @@ struct AssociatedBlock {
   Block geo;                 // 1 where associated and a normal exists, else 0
   Block photo;               // 1 where associated and the photometric sample exists, else 0
   Block gray_m, gx_m, gy_m;  // bilinear model intensity and gradient at (u, v)
+  int num_covered = 0;       // points that land on a model pixel with depth (map coverage)
   int num_assoc = 0, num_geo = 0, num_photo = 0;
 };
 
@@ -82,7 +83,7 @@ void associate_block(const LevelView& level, int b, const Intrinsics& K,
   const float u_end = static_cast<float>(K.w) - 0.5f;
   const float v_end = static_cast<float>(K.h) - 0.5f;
   const float* weight = level.points->weight.data() + b;
-  a.num_assoc = a.num_geo = a.num_photo = 0;
+  a.num_covered = a.num_assoc = a.num_geo = a.num_photo = 0;
   a.dx = a.dy = a.dz = a.nx = a.ny = a.nz = Block::Zero();
   a.geo = a.photo = a.gray_m = a.gx_m = a.gy_m = Block::Zero();
   for (int i = 0; i < kPointBlock; ++i) {
@@ -93,6 +94,7 @@ void associate_block(const LevelView& level, int b, const Intrinsics& K,
     const int vi = static_cast<int>(v + 0.5f);
     const GeoTexel& m = level.geo[static_cast<size_t>(vi) * K.w + ui];
     if (!(m.z > 0.0f)) continue;
+    ++a.num_covered;
     const float dx = a.X[i] - (static_cast<float>(ui) - K.cx) * K.fx_inv * m.z;
     const float dy = a.Y[i] - (static_cast<float>(vi) - K.cy) * K.fy_inv * m.z;
     const float dz = a.Z[i] - m.z;
@@ -115,7 +117,7 @@ void associate_block(const LevelView& level, int b, const Intrinsics& K,
   }
 }
 
-/// Calls fn(block_start, associated_block) for every block with an associated point.
+/// Calls fn(block_start, associated_block) for every block with a covered point.
 template <class Fn>
 void for_each_block(const LevelView& level, const SE3& T_m_c, const ResidualParams& params,
                     Fn&& fn) {
@@ -126,7 +128,7 @@ void for_each_block(const LevelView& level, const SE3& T_m_c, const ResidualPara
   for (int b = 0; b < level.points->padded(); b += kPointBlock) {
     transform_block(*level.points, b, R, t, K, a);
     associate_block(level, b, K, params, a);
-    if (a.num_assoc > 0) fn(b, a);
+    if (a.num_covered > 0) fn(b, a);
   }
 }
 
@@ -184,6 +186,7 @@ namespace {
 void add_quality(const AssociatedBlock& a, const Block& gray_c, Quality& q) {
   const Block r_geo = a.nx * a.dx + a.ny * a.dy + a.nz * a.dz;
   const Block r_photo = a.gray_m - gray_c;
+  q.num_covered += a.num_covered;
   q.num_inliers += a.num_assoc;
   q.num_geo += a.num_geo;
   q.num_photo += a.num_photo;
@@ -209,6 +212,7 @@ void linearize(const LevelView& level, const SE3& T_m_c, const ResidualParams& p
     const Map weight(pts.weight.data() + b);
     const Map gray_c(pts.gray.data() + b);
     if (quality != nullptr) add_quality(a, gray_c, q);
+    if (a.num_assoc == 0) return;
     const Block r_geo = (a.nx * a.dx + a.ny * a.dy + a.nz * a.dz) * sg;
     acc.add(a.nx * sg, a.ny * sg, a.nz * sg, a, r_geo,
             a.geo * weight * huber_weight(r_geo, params.huber_k));

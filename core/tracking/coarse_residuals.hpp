@@ -40,9 +40,10 @@ struct NormalEquations {
 };
 
 /// Inlier statistics at a pose (see CoarseResult): an inlier is a point associated with a model
-/// vertex within the distance threshold.
+/// vertex within the distance threshold; a covered point lands on a model pixel with depth.
 struct Quality {
-  int num_points = 0;  // current-frame points (valid depth, weight > 0)
+  int num_points = 0;   // current-frame points (valid depth, weight > 0)
+  int num_covered = 0;  // of those, points that project onto the map's rendered surface
   int num_inliers = 0;
   double sum_geo2_m2 = 0.0;  // sum of squared point-to-plane residuals of inliers with a normal
   int num_geo = 0;

@@ -208,7 +208,11 @@ CoarseResult CoarseTracker::track(const ProcessedFrame& frame, const ModelFrame&
                                 ? outcome.quality
                                 : coarse::evaluate_quality(levels_[0].view(), T_m_c, params);
   result.num_inliers = q.num_inliers;
-  result.inlier_ratio = q.num_points > 0 ? static_cast<double>(q.num_inliers) / q.num_points : 0.0;
+  result.num_covered = q.num_covered;
+  result.coverage = q.num_points > 0 ? static_cast<double>(q.num_covered) / q.num_points : 0.0;
+  result.inlier_ratio =
+      q.num_covered > 0 ? static_cast<double>(q.num_inliers) / q.num_covered : 0.0;
+  result.overlap = q.num_points > 0 ? static_cast<double>(q.num_inliers) / q.num_points : 0.0;
   result.rms_geo_m = q.num_geo > 0 ? std::sqrt(q.sum_geo2_m2 / q.num_geo) : 0.0;
   result.rms_photo = q.num_photo > 0 ? std::sqrt(q.sum_photo2 / q.num_photo) : 0.0;
   result.valid = outcome.solved && q.num_inliers >= kMinResiduals;

@@ -37,6 +37,8 @@ const char* tracking_state_name(TrackingState state) {
       return "lost";
     case TrackingState::kRecovered:
       return "recovered";
+    case TrackingState::kNewSegment:
+      return "new_segment";
   }
   return "unknown";
 }
@@ -51,6 +53,9 @@ Status TrackerConfig::validate() const {
   if (!(lost_min_inlier_ratio >= 0.0 && lost_min_inlier_ratio < 1.0)) {
     return bad("tracking.lost_min_inlier_ratio must be in [0, 1)");
   }
+  if (!(lost_min_coverage >= 0.0 && lost_min_coverage < 1.0)) {
+    return bad("tracking.lost_min_coverage must be in [0, 1)");
+  }
   if (!(lost_max_rms_geo_m > 0.0)) return bad("tracking.lost_max_rms_geo_m must be > 0");
   if (!(lost_max_jump_m > 0.0)) return bad("tracking.lost_max_jump_m must be > 0");
   if (!(lost_max_jump_deg > 0.0 && lost_max_jump_deg <= 180.0)) {
@@ -59,6 +64,12 @@ Status TrackerConfig::validate() const {
   if (recovery_keyframes < 1) {
     return bad("tracking.recovery_keyframes must be >= 1, got " +
                std::to_string(recovery_keyframes));
+  }
+  if (!(recovery_budget_ms >= 0.0 && std::isfinite(recovery_budget_ms))) {
+    return bad("tracking.recovery_budget_ms must be finite and >= 0");
+  }
+  if (!(reinit_after_s > 0.0 && std::isfinite(reinit_after_s))) {
+    return bad("tracking.reinit_after_s must be finite and > 0");
   }
   if (!(recovery_max_point_distance_m > 0.0)) {
     return bad("tracking.recovery_max_point_distance_m must be > 0");
@@ -81,6 +92,7 @@ void Tracker::reset(const SE3& T_w_c, double t_s) {
   t_prev_s_ = t_s;
   dt_prev_s_ = 0.0;
   lost_ = false;
+  recovery_cursor_ = 0;
 }
 
 SE3 Tracker::predict(double t_s) const {
@@ -100,6 +112,7 @@ void Tracker::accept(const SE3& T_w_c, double t_s) {
 bool Tracker::quality_ok(const CoarseResult& r, const SE3& prediction) const {
   if (!r.valid) return false;
   if (r.inlier_ratio < config_.lost_min_inlier_ratio) return false;
+  if (r.coverage < config_.lost_min_coverage) return false;
   if (r.rms_geo_m > config_.lost_max_rms_geo_m) return false;
   const SE3 jump = prediction.inverse() * r.T_w_c;
   return jump.translation().norm() <= config_.lost_max_jump_m &&
@@ -131,8 +144,9 @@ TrackingResult Tracker::track(const ProcessedFrame& frame, const GaussianMap& ma
   const SE3 prediction = predict(frame.t_s);
   out.T_w_c = prediction;
   if (lost_) {
-    if (recover(frame, map, keyframe_poses, out)) {
+    if (relocalise(frame, map, keyframe_poses, &recovery_cursor_, out)) {
       lost_ = false;
+      recovery_cursor_ = 0;
       dt_prev_s_ = 0.0;  // no velocity across a gap
       accept(out.T_w_c, frame.t_s);
       out.state = TrackingState::kRecovered;
@@ -148,11 +162,14 @@ TrackingResult Tracker::track(const ProcessedFrame& frame, const GaussianMap& ma
   const CoarseResult coarse = coarse_.track(frame, model_, prediction);
   out.coarse_ms = ms_since(t1);
   out.quality.inlier_ratio = coarse.inlier_ratio;
+  out.quality.coverage = coarse.coverage;
+  out.quality.overlap = coarse.overlap;
   out.quality.rms_geo_m = coarse.rms_geo_m;
   out.quality.rms_photo = coarse.rms_photo;
   out.quality.coarse_iterations = coarse.iterations;
   if (!quality_ok(coarse, prediction)) {
     lost_ = true;
+    recovery_cursor_ = 0;
     out.state = TrackingState::kLost;
     return out;
   }
@@ -174,22 +191,24 @@ TrackingResult Tracker::track(const ProcessedFrame& frame, const GaussianMap& ma
   return out;
 }
 
-bool Tracker::recover(const ProcessedFrame& frame, const GaussianMap& map,
-                      std::span<const SE3> keyframe_poses, TrackingResult& out) {
+bool Tracker::relocalise(const ProcessedFrame& frame, const GaussianMap& map,
+                         std::span<const SE3> keyframe_poses, int* cursor, TrackingResult& out) {
+  const auto t0 = Clock::now();
+  const int n = static_cast<int>(keyframe_poses.size());
+  if (n == 0) return false;
   // Nearest keyframes to the last good pose first.
-  std::vector<int> order(keyframe_poses.size());
-  for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
-  std::sort(order.begin(), order.end(), [&](int a, int b) {
+  recovery_order_.resize(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) recovery_order_[static_cast<size_t>(i)] = i;
+  std::stable_sort(recovery_order_.begin(), recovery_order_.end(), [&](int a, int b) {
     return pose_distance(T_w_prev_, keyframe_poses[a]) <
            pose_distance(T_w_prev_, keyframe_poses[b]);
   });
-  if (order.size() > static_cast<size_t>(config_.recovery_keyframes)) {
-    order.resize(static_cast<size_t>(config_.recovery_keyframes));
-  }
   CoarseTrackerConfig wide = config_.coarse;
   wide.max_point_distance_m = config_.recovery_max_point_distance_m;
   wide.pyramid_levels = config_.recovery_pyramid_levels;
-  for (const int k : order) {
+  for (int tried = 0; tried < n; ++tried) {
+    if (tried >= config_.recovery_keyframes && ms_since(t0) >= config_.recovery_budget_ms) break;
+    const int k = recovery_order_[static_cast<size_t>((*cursor)++ % n)];
     const SE3& T_w_k = keyframe_poses[static_cast<size_t>(k)];
     render_model(map, frame.camera, T_w_k);
     const CoarseResult rough = coarse_.track(frame, model_, T_w_k, wide);
@@ -199,6 +218,8 @@ bool Tracker::recover(const ProcessedFrame& frame, const GaussianMap& map,
     if (!quality_ok(r, rough.T_w_c)) continue;
     out.T_w_c = r.T_w_c;
     out.quality.inlier_ratio = r.inlier_ratio;
+    out.quality.coverage = r.coverage;
+    out.quality.overlap = r.overlap;
     out.quality.rms_geo_m = r.rms_geo_m;
     out.quality.rms_photo = r.rms_photo;
     out.quality.coarse_iterations = rough.iterations + r.iterations;

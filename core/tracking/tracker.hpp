@@ -2,8 +2,11 @@
 // Tracking: constant-velocity prediction -> render the map at the prediction -> coarse
 // Gauss-Newton alignment (coarse_tracker.hpp) -> GS-SLAM fine render-and-compare refinement
 // (fine_tracker.hpp) within the per-frame time budget -> quality check. A failed check marks
-// the frame lost; while lost, each frame is re-tracked against the nearest keyframes' renders
-// with a wider basin, and the first success is reported as recovered.
+// the frame lost; while lost, each frame is re-tracked against keyframes' renders with a wider
+// basin (nearest to the last good pose first; each lost frame goes on where the previous one
+// stopped, for at least recovery_keyframes keyframes and while recovery_budget_ms lasts, so
+// every keyframe is tried within a bounded time per frame), and the first success is reported
+// as recovered. Starting a new map segment when that keeps failing is the pipeline's part.
 
 #include <cstdint>
 #include <span>
@@ -24,19 +27,22 @@ enum class TrackingState : uint8_t {
   kTracking,      ///< tracked against the map
   kLost,          ///< the quality check failed; the pose is the prediction
   kRecovered,     ///< tracked again after being lost (re-localised against a keyframe)
+  kNewSegment,    ///< lost too long: a new map segment starts here at the last good pose
 };
 
-/// Stable lower-case name: "initializing", "tracking", "lost", "recovered".
+/// Stable lower-case name: "initializing", "tracking", "lost", "recovered", "new_segment".
 const char* tracking_state_name(TrackingState state);
 
 struct TrackingQuality {
-  double inlier_ratio = 0.0;  ///< coarse stage: associated / valid-depth pixels
+  double inlier_ratio = 0.0;  ///< coarse stage: associated / covered pixels (coarse_tracker.hpp)
   double rms_geo_m = 0.0;     ///< coarse stage: RMS point-to-plane residual, metres
   double rms_photo = 0.0;     ///< coarse stage: RMS intensity residual
   int coarse_iterations = 0;  ///< Gauss-Newton iterations
   int fine_iterations = 0;    ///< render-and-compare iterations
   double fine_loss_initial = 0.0;
   double fine_loss_final = 0.0;
+  double coverage = 0.0;  ///< coarse stage: covered / valid-depth pixels (map coverage)
+  double overlap = 0.0;   ///< coarse stage: associated / valid-depth pixels
 };
 
 struct TrackerConfig {
@@ -47,11 +53,16 @@ struct TrackerConfig {
   bool fine_enabled = false;  ///< run the fine (render-and-compare) stage
   double budget_ms = 70.0;    ///< per-frame tracking budget (render+coarse+fine), ms; <= 0 = none
   double model_min_alpha = 0.5;        ///< model pixels with less rendered opacity are holes
-  double lost_min_inlier_ratio = 0.3;  ///< lost below this inlier ratio
+  double lost_min_inlier_ratio = 0.5;  ///< lost below this inlier ratio (over covered pixels)
+  double lost_min_coverage = 0.05;     ///< lost when the map covers less of the frame than this
   double lost_max_rms_geo_m = 0.03;    ///< lost above this point-to-plane RMS, metres
   double lost_max_jump_m = 0.3;        ///< lost if the pose moves further from the prediction, m
   double lost_max_jump_deg = 30.0;     ///< ... or turns further from it, degrees
-  int recovery_keyframes = 3;          ///< nearest keyframes tried per lost frame (>= 1)
+  int recovery_keyframes = 2;          ///< keyframes tried per lost frame at least (>= 1)
+  double recovery_budget_ms = 60.0;    ///< more keyframes are tried while this lasts, ms
+  /// Lost for longer than this (seconds of frame time): a new map segment starts at the last
+  /// good pose (SlamPipeline); the old map is kept and relocalised against later.
+  double reinit_after_s = 1.0;
   double recovery_max_point_distance_m = 0.25;  ///< association distance while recovering, m
   int recovery_pyramid_levels = 4;              ///< pyramid levels while recovering
 
@@ -82,13 +93,21 @@ class Tracker {
                        std::span<const SE3> keyframe_poses);
 
   bool lost() const { return lost_; }
+  /// Time of the last accepted pose, seconds.
+  double last_good_t_s() const { return t_prev_s_; }
+  /// The last accepted pose.
+  const SE3& last_good_pose() const { return T_w_prev_; }
+
+  /// Relocalises `frame` against `map` at its keyframes (see the header comment), going on from
+  /// *cursor (keyframes already tried in this episode; updated). On success fills out's pose and
+  /// quality and returns true; the tracker's own state is left as is (reset() adopts a pose).
+  bool relocalise(const ProcessedFrame& frame, const GaussianMap& map,
+                  std::span<const SE3> keyframe_poses, int* cursor, TrackingResult& out);
 
  private:
   SE3 predict(double t_s) const;
   bool quality_ok(const CoarseResult& r, const SE3& prediction) const;
   void render_model(const GaussianMap& map, const PinholeCamera& camera, const SE3& T_w_m);
-  bool recover(const ProcessedFrame& frame, const GaussianMap& map,
-               std::span<const SE3> keyframe_poses, TrackingResult& out);
   void accept(const SE3& T_w_c, double t_s);
 
   TrackerConfig config_;
@@ -102,6 +121,8 @@ class Tracker {
   double t_prev_s_ = 0.0;
   double dt_prev_s_ = 0.0;  // time between the last two accepted poses, 0 = no velocity
   bool lost_ = false;
+  int recovery_cursor_ = 0;  // keyframes tried against the current map in this lost episode
+  std::vector<int> recovery_order_;  // scratch of relocalise()
 };
 
 }  // namespace splatmap

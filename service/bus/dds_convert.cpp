@@ -22,6 +22,8 @@ static_assert(static_cast<uint8_t>(TrackingState::kTracking) ==
 static_assert(static_cast<uint8_t>(TrackingState::kLost) == splatmap_msg_TRACKING_STATE_LOST);
 static_assert(static_cast<uint8_t>(TrackingState::kRecovered) ==
               splatmap_msg_TRACKING_STATE_RECOVERED);
+static_assert(static_cast<uint8_t>(TrackingState::kNewSegment) ==
+              splatmap_msg_TRACKING_STATE_NEW_SEGMENT);
 
 uint8_t to_u8_colour(float c) {
   return static_cast<uint8_t>(std::lround(std::clamp(c, 0.0f, 1.0f) * 255.0f));
@@ -130,6 +132,7 @@ splatmap_msg_Status to_dds_status(const StatusMessage& status) {
   msg.frame_index = status.frame_index;
   msg.tracking_state = static_cast<uint8_t>(status.state);
   msg.inlier_ratio = status.quality.inlier_ratio;
+  msg.coverage = status.quality.coverage;
   msg.rms_geo_m = status.quality.rms_geo_m;
   msg.rms_photo = status.quality.rms_photo;
   msg.coarse_iterations = status.quality.coarse_iterations;
@@ -160,6 +163,7 @@ StatusMessage from_dds_status(const splatmap_msg_Status& msg) {
   status.frame_index = msg.frame_index;
   status.state = static_cast<TrackingState>(msg.tracking_state);
   status.quality.inlier_ratio = msg.inlier_ratio;
+  status.quality.coverage = msg.coverage;
   status.quality.rms_geo_m = msg.rms_geo_m;
   status.quality.rms_photo = msg.rms_photo;
   status.quality.coarse_iterations = msg.coarse_iterations;

@@ -76,6 +76,7 @@ splatmap_lcm::status_t to_lcm_status(const StatusMessage& s) {
   m.frame_index = s.frame_index;
   m.state = static_cast<int8_t>(s.state);
   m.inlier_ratio = s.quality.inlier_ratio;
+  m.coverage = s.quality.coverage;
   m.rms_geo_m = s.quality.rms_geo_m;
   m.rms_photo = s.quality.rms_photo;
   m.coarse_iterations = s.quality.coarse_iterations;
@@ -100,7 +101,7 @@ splatmap_lcm::status_t to_lcm_status(const StatusMessage& s) {
 }
 
 Result<StatusMessage> from_lcm_status(const splatmap_lcm::status_t& m) {
-  if (m.state < 0 || m.state > static_cast<int8_t>(TrackingState::kRecovered)) {
+  if (m.state < 0 || m.state > static_cast<int8_t>(TrackingState::kNewSegment)) {
     return Error{ErrorCode::kParseError,
                  "status_t.state " + std::to_string(m.state) + " is not a tracking state"};
   }
@@ -110,7 +111,7 @@ Result<StatusMessage> from_lcm_status(const splatmap_lcm::status_t& m) {
   s.frame_index = m.frame_index;
   s.state = static_cast<TrackingState>(m.state);
   s.quality = {m.inlier_ratio,    m.rms_geo_m,         m.rms_photo,      m.coarse_iterations,
-               m.fine_iterations, m.fine_loss_initial, m.fine_loss_final};
+               m.fine_iterations, m.fine_loss_initial, m.fine_loss_final, m.coverage};
   s.fps = m.fps;
   s.map_size = m.map_size;
   s.map_version = m.map_version;

@@ -50,7 +50,7 @@ struct RunLog {
   std::vector<double> track_ms, prepare_ms, render_ms, coarse_ms, fine_ms, map_ms;
   std::vector<double> map_iterations;
   std::string frames_csv =
-      "index,t_s,state,keyframe,inlier_ratio,rms_geo_m,rms_photo,"
+      "index,t_s,state,segment,keyframe,inlier_ratio,coverage,rms_geo_m,rms_photo,"
       "coarse_iterations,fine_iterations,map_size,track_ms\n";
   int64_t last_map_size = 0;
   int64_t keyframes = 0;
@@ -66,6 +66,7 @@ nlohmann::json stats_json(const RunnerStats& s) {
           {"keyframes_mapped", s.keyframes_mapped},
           {"lost_frames", s.lost_frames},
           {"recoveries", s.recoveries},
+          {"new_segments", s.new_segments},
           {"stopped_early", s.stopped}};
 }
 
@@ -90,13 +91,17 @@ SlamRunner::ResultCallback make_result_callback(const RunOptions& o, RunLog& log
     log.fine_ms.push_back(r.timings.fine_ms);
     log.last_map_size = r.map_size;
     log.frames_csv +=
-        fmt::format("{},{:.6f},{},{},{:.4f},{:.5f},{:.4f},{},{},{},{:.2f}\n", r.index, r.t_s,
-                    tracking_state_name(r.state), r.is_keyframe ? 1 : 0, r.quality.inlier_ratio,
-                    r.quality.rms_geo_m, r.quality.rms_photo, r.quality.coarse_iterations,
+        fmt::format("{},{:.6f},{},{},{},{:.4f},{:.4f},{:.5f},{:.4f},{},{},{},{:.2f}\n", r.index,
+                    r.t_s, tracking_state_name(r.state), r.segment, r.is_keyframe ? 1 : 0,
+                    r.quality.inlier_ratio, r.quality.coverage, r.quality.rms_geo_m, r.quality.rms_photo, r.quality.coarse_iterations,
                     r.quality.fine_iterations, r.map_size, r.timings.track_ms);
     if (r.is_keyframe) ++log.keyframes;
     if (r.state == TrackingState::kLost) spdlog::debug("frame {} lost", r.index);
     if (r.state == TrackingState::kRecovered) spdlog::info("frame {}: tracking recovered", r.index);
+    if (r.state == TrackingState::kNewSegment) {
+      spdlog::warn("frame {}: lost for over tracking.reinit_after_s, map segment {} starts here",
+                   r.index, r.segment);
+    }
     // Strided samples sit between the keyframes of a max_interval = eval_every cadence.
     const bool strided = o.eval_every > 0 && r.index % o.eval_every == o.eval_every / 2;
     if (o.eval_every > 0 && (strided || r.is_keyframe) && r.state != TrackingState::kLost) {

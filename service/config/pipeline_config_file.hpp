@@ -49,7 +49,9 @@ void visit_pipeline_config_fields(C& c, Visitor&& v) {
   v("tracking.model_min_alpha", c.tracking.model_min_alpha,
     "model pixels with less rendered opacity are holes");
   v("tracking.lost_min_inlier_ratio", c.tracking.lost_min_inlier_ratio,
-    "lost below this inlier ratio");
+    "lost below this inlier ratio (over covered pixels)");
+  v("tracking.lost_min_coverage", c.tracking.lost_min_coverage,
+    "lost when the map covers less of the frame than this");
   v("tracking.lost_max_rms_geo_m", c.tracking.lost_max_rms_geo_m,
     "lost above this point-to-plane RMS, metres");
   v("tracking.lost_max_jump_m", c.tracking.lost_max_jump_m,
@@ -57,7 +59,11 @@ void visit_pipeline_config_fields(C& c, Visitor&& v) {
   v("tracking.lost_max_jump_deg", c.tracking.lost_max_jump_deg,
     "... or turns further from it, degrees");
   v("tracking.recovery_keyframes", c.tracking.recovery_keyframes,
-    "nearest keyframes tried per lost frame (>= 1)");
+    "keyframes tried per lost frame at least (>= 1)");
+  v("tracking.recovery_budget_ms", c.tracking.recovery_budget_ms,
+    "more keyframes are tried while this lasts, ms");
+  v("tracking.reinit_after_s", c.tracking.reinit_after_s,
+    "lost for longer than this: a new map segment starts at the last good pose, s");
   v("tracking.recovery_max_point_distance_m", c.tracking.recovery_max_point_distance_m,
     "association distance while recovering, m");
   v("tracking.recovery_pyramid_levels", c.tracking.recovery_pyramid_levels,
@@ -109,10 +115,10 @@ void visit_pipeline_config_fields(C& c, Visitor&& v) {
   v("keyframes.max_rotation_deg", c.keyframes.max_rotation_deg,
     "... or this much rotation, degrees");
   v("keyframes.min_overlap", c.keyframes.min_overlap,
-    "... or when the inlier ratio drops below this, [0, 1]");
+    "... or when the overlap drops below this, [0, 1]");
   v("keyframes.max_interval", c.keyframes.max_interval, "... or after this many frames (>= 1)");
   v("keyframes.urgent_overlap", c.keyframes.urgent_overlap,
-    "below this inlier ratio a keyframe interrupts mapping of the previous one, [0, min_overlap]");
+    "below this overlap a keyframe interrupts mapping of the previous one, [0, min_overlap]");
   // MapperConfig, core/mapping/mapper.hpp
   v("mapping.window_size", c.mapping.window_size, "keyframes in the sliding window (>= 1)");
   v("mapping.max_iterations", c.mapping.max_iterations,
@@ -124,8 +130,8 @@ void visit_pipeline_config_fields(C& c, Visitor&& v) {
   v("mapping.depth_weight", c.mapping.depth_weight,
     "L1 depth loss weight (GS-SLAM 0.3), per metre");
   v("mapping.isotropy_weight", c.mapping.isotropy_weight,
-    "weight of L_iso (mapping_loss.hpp: mean over visible Gaussians of 1/3 sum_k |s_k - "
-    "mean(s)|, s in metres)");
+    "weight of L_iso (mapping_loss.hpp: mean over visible Gaussians of 1/2 |s_a - s_b| of the "
+    "two largest std-devs, metres)");
   v("mapping.lr_means_m", c.mapping.lr_means_m, "means, metres");
   v("mapping.lr_log_scales", c.mapping.lr_log_scales, "log-scales");
   v("mapping.lr_quats", c.mapping.lr_quats, "quaternion components");
@@ -134,8 +140,12 @@ void visit_pipeline_config_fields(C& c, Visitor&& v) {
   v("mapping.seed_pixel_stride", c.mapping.seed_pixel_stride,
     "expansion samples every n-th pixel (>= 1)");
   v("mapping.seed_scale_factor", c.mapping.seed_scale_factor,
-    "new Gaussian std-dev as a fraction of the seeding grid spacing on the surface "
+    "new Gaussian in-plane std-dev on the image as a fraction of the seeding grid spacing "
     "(seed_pixel_stride px)");
+  v("mapping.seed_surfels", c.mapping.seed_surfels,
+    "seeds are flat discs on the local depth surface (false: spheres)");
+  v("mapping.seed_thickness_ratio", c.mapping.seed_thickness_ratio,
+    "surfel std-dev along its normal / in-plane, (0, 1]");
   v("mapping.seed_opacity", c.mapping.seed_opacity, "opacity of new Gaussians, (0, 1)");
   v("mapping.seed_missing_depth", c.mapping.seed_missing_depth,
     "also seed holes without observed depth (row-nearest depth)");

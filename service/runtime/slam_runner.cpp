@@ -81,6 +81,7 @@ RunnerStats SlamRunner::run(const std::atomic<bool>& stop, const ResultCallback&
     ++stats.frames_tracked;
     if (result.state == TrackingState::kLost) ++stats.lost_frames;
     if (result.state == TrackingState::kRecovered) ++stats.recoveries;
+    if (result.state == TrackingState::kNewSegment) ++stats.new_segments;
     if (std::optional<Keyframe> kf = pipeline_.take_keyframe()) {
       ++stats.keyframes;
       // The initialising keyframe is mapped before the next frame is tracked.

@@ -34,6 +34,7 @@ struct RunnerStats {
   int64_t keyframes_mapped = 0;
   int64_t lost_frames = 0;
   int64_t recoveries = 0;
+  int64_t new_segments = 0;  ///< map segments started after being lost too long
   double wall_s = 0.0;   ///< from start to the last keyframe mapped
   bool stopped = false;  ///< ended by the stop flag rather than by the source
 };

@@ -25,6 +25,7 @@ nlohmann::json expected_status(const splatmap_lcm::status_t& s) {
           {"frame_index", s.frame_index},
           {"state", s.state},
           {"inlier_ratio", s.inlier_ratio},
+          {"coverage", s.coverage},
           {"rms_geo_m", s.rms_geo_m},
           {"rms_photo", s.rms_photo},
           {"coarse_iterations", s.coarse_iterations},

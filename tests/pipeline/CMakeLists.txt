@@ -8,3 +8,9 @@ splatmap_add_test(NAME splatmap_test_runner LABEL integration
   LIBS splatmap_runtime splatmap_io nlohmann_json::nlohmann_json)
 target_compile_definitions(splatmap_test_runner PRIVATE SPLATMAP_CLI="$<TARGET_FILE:splatmap>")
 add_dependencies(splatmap_test_runner splatmap)
+# `splatmap run` at the shipped defaults on the default source and the real TUM slice (slow).
+splatmap_add_test(NAME splatmap_test_defaults LABEL slow
+  SOURCES test_shipped_defaults.cpp
+  LIBS splatmap_io nlohmann_json::nlohmann_json)
+target_compile_definitions(splatmap_test_defaults PRIVATE SPLATMAP_CLI="$<TARGET_FILE:splatmap>")
+add_dependencies(splatmap_test_defaults splatmap)

@@ -10,6 +10,8 @@ namespace {
 TrackingQuality good() {
   TrackingQuality q;
   q.inlier_ratio = 0.95;
+  q.coverage = 1.0;
+  q.overlap = 0.95;
   return q;
 }
 
@@ -41,7 +43,7 @@ TEST(KeyframeSelector, MotionRotationAndOverlap) {
   EXPECT_FALSE(s.select(base * moved(0.0, 0.5 * c.max_rotation_deg), good()));
   EXPECT_TRUE(s.select(base * moved(0.0, 1.5 * c.max_rotation_deg), good()));
   TrackingQuality low = good();
-  low.inlier_ratio = c.min_overlap - 0.1;
+  low.overlap = c.min_overlap - 0.1;
   EXPECT_TRUE(s.select(base * moved(0.0, 1.5 * c.max_rotation_deg), low));
 }
 

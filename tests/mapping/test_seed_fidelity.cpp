@@ -1,0 +1,103 @@
+// A freshly seeded map, before any optimisation, at the shipped defaults (MapperConfig{},
+// processing width 320): it must render its own view without holes where depth was valid, with
+// depth error close to the sensor's, and stay usable 3 and 10 frames (0.1 and 0.33 s) away, so
+// tracking never depends on how many optimiser iterations the CPU could afford.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "tests/mapping/mapping_fixtures.hpp"
+
+namespace splatmap {
+namespace {
+
+struct ViewFidelity {
+  double coverage = 0.0;        // valid-depth pixels with rendered opacity >= 0.5
+  double psnr_db = 0.0;         // colour over valid-depth pixels
+  double depth_median_m = 0.0;  // median |D / O - D*| over covered valid-depth pixels
+  double depth_p90_m = 0.0;     // its 90th percentile
+};
+
+ViewFidelity measure(const raster::RenderOutput& r, const ProcessedFrame& f) {
+  ViewFidelity out;
+  out.coverage = test::opaque_fraction(r, f, 0.5f);
+  out.psnr_db = test::render_psnr(r, f);
+  std::vector<float> err;
+  for (int y = 0; y < f.height(); ++y) {
+    for (int x = 0; x < f.width(); ++x) {
+      const size_t p = static_cast<size_t>(y) * f.width() + x;
+      const float d = f.depth_m.at<float>(y, x);
+      if (!(d > 0.0f) || r.alpha[p] < 0.5f) continue;
+      err.push_back(std::abs(r.depth[p] / r.alpha[p] - d));
+    }
+  }
+  if (err.empty()) return out;
+  std::sort(err.begin(), err.end());
+  out.depth_median_m = err[err.size() / 2];
+  out.depth_p90_m = err[err.size() * 9 / 10];
+  return out;
+}
+
+ProcessedFrame default_frame(double t_s) {
+  return test::synthetic_frame(test::mapping_source(), SyntheticSource::pose_at(t_s), t_s,
+                               ProcessingConfig{});
+}
+
+Keyframe first_keyframe() {
+  Keyframe kf;
+  kf.frame = default_frame(0.0);
+  kf.T_w_c = SyntheticSource::pose_at(0.0);
+  return kf;
+}
+
+TEST(SeedFidelity, SeededOnlyMapCoversItsViewAndNearbyViews) {
+  MapperConfig config;  // shipped defaults, but no optimisation at all
+  config.max_iterations = 0;
+  Mapper mapper(config, test::test_raster_config());
+  mapper.add_keyframe(first_keyframe());
+  raster::Rasterizer raster(test::test_raster_config());
+  const double kFrameS = 1.0 / 30.0;
+  struct Case {
+    int frames_away;
+    double min_coverage, min_psnr_db, max_depth_median_m;
+  };
+  // Measured (320x240, stride 2 surfels): own view coverage 1.000, 3 frames 0.99x, 10 frames
+  // 0.9x as the camera reveals unseen surface; bounds leave a margin.
+  for (const Case c : {Case{0, 0.995, 24.0, 0.004}, Case{3, 0.97, 20.0, 0.006},
+                       Case{10, 0.85, 18.0, 0.008}}) {
+    const double t = c.frames_away * kFrameS;
+    const ProcessedFrame f = default_frame(t);
+    const ViewFidelity v =
+        measure(test::render_at(raster, mapper.map(), f, SyntheticSource::pose_at(t)), f);
+    std::printf("seeded map, %2d frames away: coverage %.4f, PSNR %.2f dB, depth error median "
+                "%.2f mm, p90 %.2f mm\n",
+                c.frames_away, v.coverage, v.psnr_db, 1e3 * v.depth_median_m,
+                1e3 * v.depth_p90_m);
+    EXPECT_GE(v.coverage, c.min_coverage) << c.frames_away << " frames away";
+    EXPECT_GE(v.psnr_db, c.min_psnr_db) << c.frames_away << " frames away";
+    EXPECT_LE(v.depth_median_m, c.max_depth_median_m) << c.frames_away << " frames away";
+  }
+}
+
+TEST(SeedFidelity, SurfelsAreFlatAndFollowTheSurface) {
+  MapperConfig config;
+  config.max_iterations = 0;
+  Mapper mapper(config, test::test_raster_config());
+  mapper.add_keyframe(first_keyframe());
+  const GaussianMap& map = mapper.map();
+  ASSERT_GT(map.size(), 10000u);
+  int flat = 0;
+  for (size_t i = 0; i < map.size(); ++i) {
+    const float* l = &map.log_scales()[3 * i];
+    const float lo = std::min({l[0], l[1], l[2]}), hi = std::max({l[0], l[1], l[2]});
+    flat += (hi - lo) > std::log(5.0f);  // thickness <= 1/5 of the footprint
+  }
+  EXPECT_GT(flat, static_cast<int>(0.95 * map.size()));
+}
+
+}  // namespace
+}  // namespace splatmap

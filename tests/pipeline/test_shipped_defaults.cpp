@@ -1,0 +1,111 @@
+// What users run: `splatmap run` at the shipped defaults (no config file) on the default source
+// (the synthetic room), on it with Kinect-like depth noise, and on the real TUM slice; and the
+// same with no optimisation at all (mapping.max_iterations: 0), which must still track every
+// frame because the map is right when it is seeded. Offline (every frame tracked) with mapping in
+// turn (--sync-mapping), so what is measured does not depend on the machine's load; the mapping
+// time budget still applies, as it does for users.
+//
+// ATE bounds are about 1.3x what was measured here (2-core machine, numbers in each case) and
+// were checked to fail for these deliberate bugs: no constant-velocity prediction, doubled
+// predicted velocity, never sampling older keyframes, depth blended across edges when
+// downsampling, mapping depth loss off (README, "Shipped-default tests").
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "service/io/file_io.hpp"
+#include "tests/support/cli_runner.hpp"
+#include "tests/support/data_dir.hpp"
+
+namespace splatmap {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr const char* kTumSlice = "tum_fr1_rpy_f200-299";
+
+struct Bounds {
+  double max_ate_m;
+  double min_psnr_db;  // whole image; 0 = not checked
+  int max_lost;
+};
+
+/// Runs `splatmap run ARGS --out DIR` (plus --config with `yaml` if not empty) and returns
+/// summary.json; fails the test (and returns null) on a non-zero exit.
+nlohmann::json run(const std::string& name, const std::string& args,
+                   const std::string& yaml = "") {
+  const fs::path out = fs::temp_directory_path() / ("splatmap_test_defaults_" + name);
+  fs::remove_all(out);
+  fs::create_directories(out);
+  std::string config;
+  if (!yaml.empty()) {
+    EXPECT_FALSE(write_file_atomic(out / "config.yaml", yaml));
+    config = " --config '" + (out / "config.yaml").string() + "'";
+  }
+  const auto r = test::run_cli(
+      "run " + args + " --sync-mapping --progress-s 0" + config + " --out '" + out.string() + "'",
+      true);
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  if (r.exit_code != 0) return nullptr;
+  const auto text = read_file_text(out / "summary.json");
+  EXPECT_TRUE(text);
+  if (!text) return nullptr;
+  nlohmann::json s = nlohmann::json::parse(*text);
+  fs::remove_all(out);
+  return s;
+}
+
+void check(const std::string& what, const nlohmann::json& s, const Bounds& b) {
+  ASSERT_FALSE(s.is_null()) << what;
+  ASSERT_FALSE(s.at("ate").is_null()) << what << ": no ATE (every frame lost?)";
+  const double ate = s.at("ate").at("rmse_m").get<double>();
+  const double psnr = s.at("psnr_db").is_null() ? 0.0 : s.at("psnr_db").at("all").get<double>();
+  const int lost = s.at("lost_frames").get<int>();
+  std::printf("%s: ATE %.3f cm (max %.3f cm), PSNR %.2f dB, lost %d, new segments %d, "
+              "%.1f frames/s, %.1f iterations per keyframe\n",
+              what.c_str(), 100.0 * ate, 100.0 * s.at("ate").at("max_m").get<double>(), psnr,
+              lost, s.at("runner").at("new_segments").get<int>(), s.at("fps").get<double>(),
+              s.at("mapping_iterations_per_keyframe").at("mean").get<double>());
+  EXPECT_LE(ate, b.max_ate_m) << what;
+  EXPECT_LE(lost, b.max_lost) << what;
+  EXPECT_EQ(s.at("runner").at("new_segments").get<int>(), 0) << what;
+  if (b.min_psnr_db > 0.0) {
+    EXPECT_GE(psnr, b.min_psnr_db) << what;
+  }
+}
+
+TEST(ShippedDefaults, SyntheticScene) {
+  check("synthetic", run("synthetic", "--source synthetic"), {0.003, 30.0, 0});
+}
+
+TEST(ShippedDefaults, SyntheticSceneWithDepthNoise) {
+  check("synthetic --depth-noise", run("noise", "--source synthetic --depth-noise"),
+        {0.006, 24.0, 0});
+}
+
+TEST(ShippedDefaults, SyntheticSceneWithoutOptimisation) {
+  check("synthetic, max_iterations 0",
+        run("synthetic_noopt", "--source synthetic", "mapping:\n  max_iterations: 0\n"),
+        {0.01, 0.0, 0});
+}
+
+TEST(ShippedDefaults, TumSlice) {
+  SKIP_WITHOUT_DATA(kTumSlice);
+  check("TUM slice", run("tum", "--source tum:" + test::data_path(kTumSlice).string()),
+        {0.02, 0.0, 0});
+}
+
+TEST(ShippedDefaults, TumSliceWithoutOptimisation) {
+  SKIP_WITHOUT_DATA(kTumSlice);
+  check("TUM slice, max_iterations 0",
+        run("tum_noopt", "--source tum:" + test::data_path(kTumSlice).string(),
+            "mapping:\n  max_iterations: 0\n"),
+        {0.03, 0.0, 0});
+}
+
+}  // namespace
+}  // namespace splatmap
