@@ -38,6 +38,7 @@ struct Mapper::Optimizer {
   raster::RenderGradients grads;
   std::vector<float> v_color;      // [H, W, 3] dL/dC
   std::vector<float> v_depth;      // [H, W] dL/dD
+  std::vector<float> v_alpha;      // [H, W] dL/dO
   std::vector<int32_t> pixels;     // optimisation pixel subset (pixel_stride > 1)
   std::vector<uint8_t> active;     // [N] Gaussians visible in the last optimisation render
   std::vector<uint8_t> keep;       // [N] pruning scratch
@@ -150,16 +151,18 @@ double Mapper::optimise_step(const Keyframe& kf, bool apply) {
   const size_t num_pixels = static_cast<size_t>(w) * h;
   opt.v_color.assign(3 * num_pixels, 0.0f);
   opt.v_depth.assign(num_pixels, 0.0f);
+  opt.v_alpha.assign(num_pixels, 0.0f);
   const ImageLossWeights weights{static_cast<float>(config_.color_weight),
                                  static_cast<float>(config_.depth_weight)};
   const double image = image_loss(render, kf.frame, subset.pixel_ids, weights, opt.v_color.data(),
-                                  opt.v_depth.data());
+                                  opt.v_depth.data(), opt.v_alpha.data());
   if (!apply) {
     update_stats(render);
     return image + isotropy_loss(map_, render.visible, config_.isotropy_weight, nullptr);
   }
   opt.active.assign(render.visible.begin(), render.visible.end());
-  raster_->backward({opt.v_color.data(), opt.v_depth.data(), nullptr}, opt.grads, true, false);
+  raster_->backward({opt.v_color.data(), opt.v_depth.data(), opt.v_alpha.data()}, opt.grads, true,
+                    false);
   const double iso =
       isotropy_loss(map_, opt.active, config_.isotropy_weight, &opt.grads.v_log_scales);
   const AdamRates rates{

@@ -42,7 +42,8 @@ struct MapperConfig {
   double color_weight = 0.8;     ///< L1 colour loss weight (GS-SLAM 0.8)
   double depth_weight = 0.3;     ///< L1 depth loss weight (GS-SLAM 0.3), per metre
   double isotropy_weight = 1.0;  ///< weight of L_iso (mapping_loss.hpp: mean over visible
-                                 ///< Gaussians of 1/2 |s_a - s_b| of the two largest std-devs, m)
+                                 ///< Gaussians of 1/2 |s_a - s_b| of the two largest std-devs,
+                                 ///< metres)
   // Adam learning rates, per parameter group (units of the stored parameter per iteration).
   // Tuned for convergence in ~10-40 iterations per keyframe (GS-SLAM's rates are for 100+).
   double lr_means_m = 5e-4;         ///< means, metres
@@ -53,10 +54,11 @@ struct MapperConfig {
   // Expansion.
   int seed_pixel_stride = 2;           ///< expansion samples every n-th pixel (>= 1)
   double seed_scale_factor = 0.5;      ///< new Gaussian in-plane std-dev on the image as a
-                                       ///< fraction of the seeding grid spacing (depth_seeding.hpp)
-  bool seed_surfels = true;            ///< seeds are flat discs on the local depth surface
+                                       ///< fraction of the seeding grid spacing
+                                       ///< (seed_pixel_stride px)
+  bool seed_surfels = true;  ///< seeds are flat discs on the local depth surface (false: spheres)
   double seed_thickness_ratio = 0.1;   ///< surfel std-dev along its normal / in-plane, (0, 1]
-  double seed_opacity = 0.9;           ///< opacity of new Gaussians, (0, 1)
+  double seed_opacity = 0.95;          ///< opacity of new Gaussians, (0, 1)
   bool seed_missing_depth = true;      ///< also seed holes without observed depth (row-nearest depth)
   double expand_min_alpha = 0.5;       ///< render opacity below this = hole
   double expand_depth_error_m = 0.05;  ///< observed surface in front of the render by more = new

@@ -10,7 +10,7 @@ inline float sign(float x) { return x > 0.0f ? 1.0f : (x < 0.0f ? -1.0f : 0.0f);
 /// Loss of pixel p (index y * W + x); writes its gradients, scaled by inv_p = 1 / P.
 inline double pixel_loss(const raster::RenderOutput& r, const float* rgb, const float* depth,
                          const float* weight, int32_t p, const ImageLossWeights& w, float inv_p,
-                         float* v_color, float* v_depth) {
+                         float* v_color, float* v_depth, float* v_alpha) {
   const float wp = weight[p];
   const float* c = &r.color[3 * static_cast<size_t>(p)];
   const float* c_obs = &rgb[3 * static_cast<size_t>(p)];
@@ -24,15 +24,17 @@ inline double pixel_loss(const raster::RenderOutput& r, const float* rgb, const 
     }
     const float d_obs = depth[p];
     if (d_obs > 0.0f) {
-      const float e = r.depth[p] - d_obs;
+      const float e = r.depth[p] - r.alpha[p] * d_obs;  // = O (D / O - D*)
       loss += wp * w.depth * std::abs(e);
-      v_depth[p] = wp * w.depth * inv_p * sign(e);
+      const float g = wp * w.depth * inv_p * sign(e);
+      v_depth[p] = g;
+      v_alpha[p] = -g * d_obs;
     } else {
-      v_depth[p] = 0.0f;
+      v_depth[p] = v_alpha[p] = 0.0f;
     }
   } else {
     for (int k = 0; k < 3; ++k) v_color[3 * p + k] = 0.0f;
-    v_depth[p] = 0.0f;
+    v_depth[p] = v_alpha[p] = 0.0f;
   }
   return loss;
 }
@@ -41,7 +43,7 @@ inline double pixel_loss(const raster::RenderOutput& r, const float* rgb, const 
 
 double image_loss(const raster::RenderOutput& render, const ProcessedFrame& frame,
                   std::span<const int32_t> pixel_ids, const ImageLossWeights& weights,
-                  float* v_color, float* v_depth) {
+                  float* v_color, float* v_depth, float* v_alpha) {
   SPLATMAP_CHECK(render.width == frame.width() && render.height == frame.height(),
                  "image_loss: render and frame sizes differ");
   SPLATMAP_CHECK(
@@ -57,7 +59,7 @@ double image_loss(const raster::RenderOutput& render, const ProcessedFrame& fram
   double sum = 0.0;
   for (int32_t k = 0; k < count; ++k) {
     const int32_t p = pixel_ids.empty() ? k : pixel_ids[static_cast<size_t>(k)];
-    sum += pixel_loss(render, rgb, depth, weight, p, weights, inv_p, v_color, v_depth);
+    sum += pixel_loss(render, rgb, depth, weight, p, weights, inv_p, v_color, v_depth, v_alpha);
   }
   return sum / count;
 }

@@ -1,9 +1,12 @@
 #pragma once
 // Mapping loss terms and their gradients (GS-SLAM mapping objective):
 //   L_img = 1/P sum_u w(u) [ color_weight * 1/3 sum_c |C_c(u) - C*_c(u)|
-//                            + depth_weight * [D*(u) valid] |D(u) - D*(u)| ]
-// over the P rendered pixels u (w = keyframe weight mask, C/D the render, C*/D* the keyframe;
-// D is the rasterizer's alpha-blended depth, so the depth term also pulls opacity up), and the
+//                            + depth_weight * [D*(u) valid] |D(u) - O(u) D*(u)| ]
+// over the P rendered pixels u (w = keyframe weight mask, C/D/O the render's colour,
+// alpha-blended depth and opacity, C*/D* the keyframe). GS-SLAM compares D itself with D*; since
+// D = O * (expected depth D / O), that pulls surfaces behind the observed one wherever O < 1
+// (2 % too far at O = 0.98: measured as drift on the synthetic room). |D - O D*| = O |D/O - D*|
+// is the normalised depth error weighted by coverage: unbiased, and finite where O -> 0. The
 // isotropy regulariser of the footprint
 //   L_iso = 1/|A| sum_{i in A} 1/2 |s_ia - s_ib|,  s = exp(log_scale) in metres,
 // with a, b the two largest axes of Gaussian i (the smallest is a surfel's thickness and stays
@@ -26,12 +29,13 @@ struct ImageLossWeights {
 };
 
 /// L_img of `render` against `frame` (same size) over `pixel_ids` (empty = all pixels). Writes
-/// dL_img/dC to v_color [H, W, 3] and dL_img/dD to v_depth [H, W] at those pixels only (the
-/// caller zeroes the rest). Returns L_img.
+/// dL_img/dC to v_color [H, W, 3], dL_img/dD to v_depth [H, W] and dL_img/dO to v_alpha [H, W] at
+/// those pixels only (the caller zeroes the rest). Returns L_img.
 double image_loss(const raster::RenderOutput& render, const ProcessedFrame& frame,
                   std::span<const int32_t> pixel_ids, const ImageLossWeights& weights,
                   float* v_color,   // [H, W, 3]
-                  float* v_depth);  // [H, W]
+                  float* v_depth,   // [H, W]
+                  float* v_alpha);  // [H, W]
 
 /// Returns weight * L_iso over the Gaussians with active[i] != 0 (0 when none is active) and,
 /// when v_log_scales is not null, adds weight * dL_iso/dlog_scale to it.

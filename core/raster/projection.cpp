@@ -1,6 +1,8 @@
 #include "core/raster/projection.hpp"
 
+#include <Eigen/LU>
 #include <algorithm>
+#include <cmath>
 
 // Pose gradient, and what differs from the GS-SLAM supplement (Sec. 1, Eqs. 14-19):
 // - Eq. 15 has a typo: the (0, 2) entry of dm/dX^c must be -fx x / z^2 (it prints -fx x / z).
@@ -55,6 +57,69 @@ template ProjectionT<float> project<float>(const ViewParamsT<float>& view,
 template ProjectionT<double> project<double>(const ViewParamsT<double>& view,
                                              const Eigen::Vector3d& p_c, const Eigen::Matrix3d& M);
 
+template <typename S>
+DepthSlopeT<S> depth_slope(const ViewParamsT<S>& view, const Eigen::Matrix<S, 3, 1>& p_c,
+                           const Eigen::Matrix<S, 3, 3>& M) {
+  DepthSlopeT<S> out;
+  const Eigen::Matrix<S, 3, 3> B = (view.R_c_w * M).inverse();
+  const Eigen::Matrix<S, 3, 1> w = B * p_c;
+  const Eigen::Matrix<S, 3, 1> h = B.transpose() * w;
+  const S q = w.squaredNorm();
+  if (!(q > S(0)) || !std::isfinite(q)) return out;  // degenerate factor: flat depth
+  const S c = p_c.z() * p_c.z() / q;
+  const S raw_x = -c * h.x() / view.fx, raw_y = -c * h.y() / view.fy;
+  const S lim_x = S(kMaxDepthSlope) * p_c.z() / view.fx;
+  const S lim_y = S(kMaxDepthSlope) * p_c.z() / view.fy;
+  out.g = {std::clamp(raw_x, -lim_x, lim_x), std::clamp(raw_y, -lim_y, lim_y)};
+  out.free_x = out.g.x() == raw_x;
+  out.free_y = out.g.y() == raw_y;
+  return out;
+}
+
+template DepthSlopeT<float> depth_slope<float>(const ViewParamsT<float>& view,
+                                               const Eigen::Vector3f& p_c,
+                                               const Eigen::Matrix3f& M);
+template DepthSlopeT<double> depth_slope<double>(const ViewParamsT<double>& view,
+                                                 const Eigen::Vector3d& p_c,
+                                                 const Eigen::Matrix3d& M);
+
+Eigen::Matrix3d depth_slope_vjp(const ViewParams& view, const Eigen::Vector3d& p_c,
+                                const Eigen::Matrix3d& M, const Eigen::Vector2d& v_g,
+                                Eigen::Vector3d& v_p_c, Eigen::Matrix3d& v_M) {
+  const Eigen::Matrix3d M_c = view.R_c_w * M;
+  const Eigen::Matrix3d B = M_c.inverse();
+  const Eigen::Vector3d w = B * p_c;
+  const Eigen::Vector3d h = B.transpose() * w;
+  const double q = w.squaredNorm();
+  if (!(q > 0.0) || !std::isfinite(q)) return Eigen::Matrix3d::Zero();
+  const double z = p_c.z(), c = z * z / q;
+  const DepthSlopeT<double> slope = depth_slope(view, p_c, M);
+  // g_x = -c h_x / fx where free, else +-kMaxDepthSlope z / fx; the same for y.
+  Eigen::Vector3d v_h = Eigen::Vector3d::Zero();
+  double v_c = 0.0;
+  if (slope.free_x) {
+    v_h.x() = -c * v_g.x() / view.fx;
+    v_c -= h.x() * v_g.x() / view.fx;
+  } else {
+    v_p_c.z() += (slope.g.x() > 0.0 ? 1.0 : -1.0) * kMaxDepthSlope / view.fx * v_g.x();
+  }
+  if (slope.free_y) {
+    v_h.y() = -c * v_g.y() / view.fy;
+    v_c -= h.y() * v_g.y() / view.fy;
+  } else {
+    v_p_c.z() += (slope.g.y() > 0.0 ? 1.0 : -1.0) * kMaxDepthSlope / view.fy * v_g.y();
+  }
+  // c = z^2 / q, q = w^T w, h = B^T w, w = B p_c, B = M_c^-1, M_c = W M.
+  v_p_c.z() += v_c * 2.0 * z / q;
+  const double v_q = -v_c * c / q;
+  const Eigen::Vector3d v_w = 2.0 * v_q * w + B * v_h;
+  const Eigen::Matrix3d v_B = w * v_h.transpose() + v_w * p_c.transpose();
+  v_p_c += B.transpose() * v_w;
+  const Eigen::Matrix3d v_Mc = -B.transpose() * v_B * B.transpose();
+  v_M += view.R_c_w.transpose() * v_Mc;
+  return v_Mc * M_c.transpose();
+}
+
 ProjectionGrad project_vjp(const ViewParams& view, const Eigen::Vector3d& p_c,
                            const Eigen::Matrix3d& M, const Projection& proj,
                            const Eigen::Vector2d& v_mean2d, const Eigen::Matrix2d& v_conic,
@@ -88,12 +153,13 @@ ProjectionGrad project_vjp(const ViewParams& view, const Eigen::Vector3d& p_c,
 }
 
 Vector6d pose_vjp(const Eigen::Matrix<double, 2, 3>& J, const Eigen::Vector3d& p_c,
-                  const Eigen::Vector3d& v_p_c, const Eigen::Matrix<double, 2, 3>& v_J) {
+                  const Eigen::Vector3d& v_p_c, const Eigen::Matrix<double, 2, 3>& v_J,
+                  const Eigen::Matrix3d& A_extra) {
   Vector6d v_xi;
   v_xi.head<3>() = v_p_c;
   // Mean: v^T (-[p_c]x dphi) = (p_c x v)^T dphi. W: dL = sum_ij A_ij [dphi]x_ij with
   // A = v_W W^T = J^T v_T W^T = J^T v_J.
-  const Eigen::Matrix3d A = J.transpose() * v_J;
+  const Eigen::Matrix3d A = J.transpose() * v_J + A_extra;
   v_xi.tail<3>() =
       p_c.cross(v_p_c) + Eigen::Vector3d(A(2, 1) - A(1, 2), A(0, 2) - A(2, 0), A(1, 0) - A(0, 1));
   return v_xi;

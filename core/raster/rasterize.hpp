@@ -30,6 +30,8 @@ enum GradSlot : int {
   kSlotColorG,
   kSlotColorB,  // dL/dc (after the clamp)
   kSlotDepth,   // dL/dz
+  kSlotSlopeX,
+  kSlotSlopeY,  // dL/dg, the per-pixel depth slope (projection.hpp, depth_slope)
   kGradSlotSize
 };
 
@@ -42,7 +44,8 @@ struct alignas(64) ProjectedGaussian {
   float q_max;             ///< support bound 2 ln(o / alpha_min)
   float r, g, bl;          ///< colour max(0, 0.5 + C0 sh_dc)
   float depth;             ///< z in the camera, m
-  int32_t x0, y0, x1, y1;  ///< support bounding box in image pixels (inclusive)
+  float gx, gy;            ///< depth slope: z(u) = depth + gx dx + gy dy, m per px
+  int16_t x0, y0, x1, y1;  ///< support bounding box in image pixels (inclusive)
 };
 static_assert(sizeof(ProjectedGaussian) == 64);
 
@@ -60,7 +63,7 @@ struct TileContext {
 
 /// One tile's Gaussians as contiguous arrays (entry order = depth order).
 struct TileGaussians {
-  std::vector<float> mx, my, a, b, c, op, q_max, r, g, bl, z;  // [n]
+  std::vector<float> mx, my, a, b, c, op, q_max, r, g, bl, z, gx, gy;  // [n]
   std::vector<int32_t> x0, x1, y0, y1;  // [n] support bbox in tile pixels, clipped to the tile
 
   void load(const TileContext& ctx, int tile);

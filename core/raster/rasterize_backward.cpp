@@ -17,7 +17,8 @@ void backward_segment(const TileGaussians& gs, int j, int base, float px0, float
                       float alpha_max, TileScratch& s, LaneSums& sum) {
   const float mx = gs.mx[j], a = gs.a[j], op = gs.op[j], q_max = gs.q_max[j];
   const float b2dy = 2.0f * gs.b[j] * dy, dy2 = dy * dy, cdy2 = gs.c[j] * dy2;
-  const float cr = gs.r[j], cg = gs.g[j], cb = gs.bl[j], z = gs.z[j];
+  const float cr = gs.r[j], cg = gs.g[j], cb = gs.bl[j];
+  const float z_row = gs.z[j] + gs.gy[j] * dy, gx = gs.gx[j];  // per-pixel depth, this row
   float* T = s.T + base;
   float* P = s.aux[1] + base;
   const float* vr = s.acc[0] + base;
@@ -34,6 +35,7 @@ void backward_segment(const TileGaussians& gs, int j, int base, float px0, float
     const float alpha = std::min(alpha_max, raw);
     const bool in = (q <= q_max) & (j < last[l]);
     const float inv = 1.0f / (1.0f - alpha);
+    const float z = z_row + gx * dx;
     const float k = vr[l] * cr + vg[l] * cg + vb[l] * cb + vd[l] * z + vo[l];
     // dL/dalpha = T_before k - P / (1 - alpha), T_before = T_after / (1 - alpha).
     const float v_alpha = (T[l] * k - P[l]) * inv;
@@ -44,7 +46,10 @@ void backward_segment(const TileGaussians& gs, int j, int base, float px0, float
     sum[kSlotColorR][l] += w * vr[l];
     sum[kSlotColorG][l] += w * vg[l];
     sum[kSlotColorB][l] += w * vb[l];
-    sum[kSlotDepth][l] += w * vd[l];
+    const float wvd = w * vd[l];
+    sum[kSlotDepth][l] += wvd;
+    sum[kSlotSlopeX][l] += wvd * dx;
+    sum[kSlotSlopeY][l] += wvd * dy;
     // The alpha_max clamp stops the gradient to o and q.
     const float v_op = (in & (raw <= alpha_max)) ? v_alpha * gauss : 0.0f;
     sum[kSlotOpacity][l] += v_op;
@@ -95,8 +100,11 @@ void reduce_lanes(const TileGaussians& gs, int j, const LaneSums& sum, float* sl
   }
   const float a = gs.a[j], b = gs.b[j], c = gs.c[j];
   // dq/dmean2d = -(2 (a dx + b dy), 2 (b dx + c dy)); dq/d(a, b, c) = (dx^2, 2 dx dy, dy^2).
-  slot[kSlotMeanX] = -2.0f * (a * total[kSumQdx] + b * total[kSumQdy]);
-  slot[kSlotMeanY] = -2.0f * (b * total[kSumQdx] + c * total[kSumQdy]);
+  // The per-pixel depth z + g . (u - mean2d) adds -g dL/dz to dL/dmean2d.
+  slot[kSlotMeanX] =
+      -2.0f * (a * total[kSumQdx] + b * total[kSumQdy]) - gs.gx[j] * total[kSlotDepth];
+  slot[kSlotMeanY] =
+      -2.0f * (b * total[kSumQdx] + c * total[kSumQdy]) - gs.gy[j] * total[kSlotDepth];
   slot[kSlotConicA] = total[kSumQdxdx];
   slot[kSlotConicB] = 2.0f * total[kSumQdxdy];
   slot[kSlotConicC] = total[kSumQdydy];

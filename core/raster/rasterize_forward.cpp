@@ -27,7 +27,8 @@ int forward_segment(const TileGaussians& gs, int j, int base, float px0, float d
                     float transmittance_min, TileScratch& s, float* contrib) {
   const float mx = gs.mx[j], a = gs.a[j], op = gs.op[j], q_max = gs.q_max[j];
   const float b2dy = 2.0f * gs.b[j] * dy, cdy2 = gs.c[j] * dy * dy;
-  const float cr = gs.r[j], cg = gs.g[j], cb = gs.bl[j], z = gs.z[j];
+  const float cr = gs.r[j], cg = gs.g[j], cb = gs.bl[j];
+  const float z_row = gs.z[j] + gs.gy[j] * dy, gx = gs.gx[j];  // per-pixel depth, this row
   const int32_t next_last = j + 1;
   float* T = s.T + base;
   float* R = s.acc[0] + base;
@@ -49,7 +50,7 @@ int forward_segment(const TileGaussians& gs, int j, int base, float px0, float d
     R[l] += w * cr;
     G[l] += w * cg;
     B[l] += w * cb;
-    D[l] += w * z;
+    D[l] += w * (z_row + gx * dx);
     contrib[l] += w;
     T[l] = add ? t_next : T[l];
     last[l] = add ? next_last : last[l];
@@ -104,7 +105,7 @@ void write_tile_pixels(const TileContext& ctx, int x_org, int y_org, const TileS
 
 void TileGaussians::load(const TileContext& ctx, int tile) {
   const int begin = ctx.tile_start[tile], n = ctx.tile_start[tile + 1] - begin;
-  for (auto* v : {&mx, &my, &a, &b, &c, &op, &q_max, &r, &g, &bl, &z}) v->resize(n);
+  for (auto* v : {&mx, &my, &a, &b, &c, &op, &q_max, &r, &g, &bl, &z, &gx, &gy}) v->resize(n);
   for (auto* v : {&x0, &x1, &y0, &y1}) v->resize(n);
   const int x_org = (tile % ctx.tiles_x) * kTileSize, y_org = (tile / ctx.tiles_x) * kTileSize;
   for (int j = 0; j < n; ++j) {
@@ -123,10 +124,12 @@ void TileGaussians::load(const TileContext& ctx, int tile) {
     g[j] = p.g;
     bl[j] = p.bl;
     z[j] = p.depth;
-    x0[j] = std::max(p.x0 - x_org, 0);
-    y0[j] = std::max(p.y0 - y_org, 0);
-    x1[j] = std::min(p.x1 - x_org, kTileSize - 1);
-    y1[j] = std::min(p.y1 - y_org, kTileSize - 1);
+    gx[j] = p.gx;
+    gy[j] = p.gy;
+    x0[j] = std::max(int{p.x0} - x_org, 0);
+    y0[j] = std::max(int{p.y0} - y_org, 0);
+    x1[j] = std::min(int{p.x1} - x_org, kTileSize - 1);
+    y1[j] = std::min(int{p.y1} - y_org, kTileSize - 1);
   }
 }
 

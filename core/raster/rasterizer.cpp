@@ -31,8 +31,8 @@ int project_one(const GaussianMap& map, const RasterConfig& cfg, const ViewParam
   if (!(p_c.z() >= cfg.near_m)) return 0;
   const double o = 1.0 / (1.0 + std::exp(-static_cast<double>(map.opacity_logits()[g])));
   if (o < cfg.alpha_min) return 0;
-  const ProjectionT<float> pr =
-      project(view, p_c, covariance<float>(&map.quats()[4 * g], &map.log_scales()[3 * g]).M);
+  const Eigen::Matrix3f M = covariance<float>(&map.quats()[4 * g], &map.log_scales()[3 * g]).M;
+  const ProjectionT<float> pr = project(view, p_c, M);
   const Eigen::Matrix2d cov2d = pr.cov2d.cast<double>();
   if (!(cov2d.determinant() > 0.0)) return 0;
   const double q_max = 2.0 * std::log(o / cfg.alpha_min);
@@ -58,6 +58,9 @@ int project_one(const GaussianMap& map, const RasterConfig& cfg, const ViewParam
   proj.g = std::max(0.0f, sh_dc_to_rgb(sh[1]));
   proj.bl = std::max(0.0f, sh_dc_to_rgb(sh[2]));
   proj.depth = p_c.z();
+  const DepthSlopeT<float> slope = depth_slope(view, p_c, M);
+  proj.gx = slope.g.x();
+  proj.gy = slope.g.y();
   proj.x0 = rect.x0;
   proj.y0 = rect.y0;
   proj.x1 = rect.x1;
@@ -203,7 +206,8 @@ const RenderOutput& Rasterizer::forward(const GaussianMap& map, const RenderView
   Workspace& w = *ws_;
   const size_t n = map.size();
   const int width = view.camera.width, height = view.camera.height;
-  SPLATMAP_CHECK(width > 0 && height > 0, "Rasterizer::forward: empty image");
+  SPLATMAP_CHECK(width > 0 && height > 0 && width <= INT16_MAX && height <= INT16_MAX,
+                 "Rasterizer::forward: image empty or over 32767 px");
   w.map = &map;
   w.view = make_view<double>(view, config_);
   w.view_f = make_view<float>(view, config_);

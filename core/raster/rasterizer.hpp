@@ -5,7 +5,7 @@
 // Forward (3DGS / DynaLite Eq. 1): EWA projection of each Gaussian with a low-pass dilation,
 // near-plane and frustum culling, 16x16 tile binning with per-tile depth order, front-to-back
 // alpha compositing with the standard clamps and early termination:
-//   {C, D, O}(u) = sum_n {c_n, z_n, 1} * alpha_n * prod_{m<n} (1 - alpha_m),
+//   {C, D, O}(u) = sum_n {c_n, z_n(u), 1} * alpha_n * prod_{m<n} (1 - alpha_m),
 //   C_final(u) = C(u) + T_final(u) * background.
 // Exact definitions (the reference renderer in tests/support implements the same):
 // - p_c = T_c_w * mean; culled if p_c.z < near_m. Sigma = R S S^T R^T with S =
@@ -16,11 +16,14 @@
 //   clamped coordinate).
 //   conic = Sigma2d^-1; mean2d = (fx x/z + cx, fy y/z + cy); pixel (px, py) is the point (px, py).
 // - c_n = max(0, 0.5 + kShC0 * sh_dc_n) per channel (SH degree 0), z_n = p_c.z.
+// - Per-pixel depth: z_n(u) = z_n + g_n . (u - mean2d), g_n the slope of the depth of maximum
+//   response along the pixel rays at the mean, clamped (projection.hpp, depth_slope), so a flat
+//   Gaussian renders the depth of its plane at every pixel, not its centre's.
 // - alpha_n(u) = o_n exp(-0.5 d^T conic d), d = u - mean2d, o_n = sigmoid(opacity_logit_n).
 //   The Gaussian touches pixel u only where alpha_n(u) >= alpha_min (its support is the ellipse
 //   d^T conic d <= 2 ln(o_n / alpha_min); culled if o_n < alpha_min): tile culling is exact.
 //   Then alpha_n is clamped to alpha_max.
-// - Per pixel, Gaussians are composited in increasing z_n (ties: lower index first). Before adding
+// - Per pixel, Gaussians are composited in increasing z_n (centre depth) (ties: lower index first). Before adding
 //   Gaussian n, if T * (1 - alpha_n) < transmittance_min, the pixel stops (n is not added).
 //
 // Backward: given dL/dC_final, dL/dD, dL/dO at the rendered pixels, returns dL/d(means,

@@ -44,8 +44,10 @@ Vector6d gaussian_vjp(const RasterWorkspace& w, size_t g, bool want_gaussians,
   // Slot b is dL/db with b used twice in q: the symmetric matrix gradient has b / 2 off-diagonal.
   Eigen::Matrix2d v_conic;
   v_conic << v[kSlotConicA], 0.5 * v[kSlotConicB], 0.5 * v[kSlotConicB], v[kSlotConicC];
-  const ProjectionGrad pg = project_vjp(
-      view, p_c, cov.M, pr, Eigen::Vector2d(v[kSlotMeanX], v[kSlotMeanY]), v_conic, v[kSlotDepth]);
+  ProjectionGrad pg = project_vjp(view, p_c, cov.M, pr, Eigen::Vector2d(v[kSlotMeanX], v[kSlotMeanY]),
+                                  v_conic, v[kSlotDepth]);
+  const Eigen::Matrix3d A_slope = depth_slope_vjp(
+      view, p_c, cov.M, Eigen::Vector2d(v[kSlotSlopeX], v[kSlotSlopeY]), pg.v_p_c, pg.v_M);
   if (want_gaussians) {
     const Eigen::Vector3d v_mean = view.R_c_w.transpose() * pg.v_p_c;
     for (int k = 0; k < 3; ++k) grads.v_means[3 * g + k] = static_cast<float>(v_mean[k]);
@@ -58,7 +60,7 @@ Vector6d gaussian_vjp(const RasterWorkspace& w, size_t g, bool want_gaussians,
       grads.v_sh_dc[3 * g + k] = clamped ? 0.0f : static_cast<float>(kShC0 * v[kSlotColorR + k]);
     }
   }
-  return pose_vjp(pr.ewa.J, p_c, pg.v_p_c, pg.v_J);
+  return pose_vjp(pr.ewa.J, p_c, pg.v_p_c, pg.v_J, A_slope);
 }
 
 void resize_gradients(size_t n, RenderGradients& grads) {

@@ -60,9 +60,8 @@ struct TrackerConfig {
   double lost_max_jump_deg = 30.0;     ///< ... or turns further from it, degrees
   int recovery_keyframes = 2;          ///< keyframes tried per lost frame at least (>= 1)
   double recovery_budget_ms = 60.0;    ///< more keyframes are tried while this lasts, ms
-  /// Lost for longer than this (seconds of frame time): a new map segment starts at the last
-  /// good pose (SlamPipeline); the old map is kept and relocalised against later.
-  double reinit_after_s = 1.0;
+  // Frame time; SlamPipeline starts the segment and keeps the old map for relocalisation.
+  double reinit_after_s = 1.0;  ///< lost for longer than this: a new map segment starts at the last good pose, s
   double recovery_max_point_distance_m = 0.25;  ///< association distance while recovering, m
   int recovery_pyramid_levels = 4;              ///< pyramid levels while recovering
 

@@ -71,11 +71,14 @@ pipeline:
     fine_enabled: false                         # run the fine (render-and-compare) stage
     budget_ms: 70.0                             # per-frame tracking budget (render+coarse+fine), ms; <= 0 = none
     model_min_alpha: 0.5                        # model pixels with less rendered opacity are holes
-    lost_min_inlier_ratio: 0.3                  # lost below this inlier ratio
+    lost_min_inlier_ratio: 0.5                  # lost below this inlier ratio (over covered pixels)
+    lost_min_coverage: 0.05                     # lost when the map covers less of the frame than this
     lost_max_rms_geo_m: 0.03                    # lost above this point-to-plane RMS, metres
     lost_max_jump_m: 0.3                        # lost if the pose moves further from the prediction, m
     lost_max_jump_deg: 30.0                     # ... or turns further from it, degrees
-    recovery_keyframes: 3                       # nearest keyframes tried per lost frame (>= 1)
+    recovery_keyframes: 2                       # keyframes tried per lost frame at least (>= 1)
+    recovery_budget_ms: 60.0                    # more keyframes are tried while this lasts, ms
+    reinit_after_s: 1.0                         # lost for longer than this: a new map segment starts at the last good pose, s
     recovery_max_point_distance_m: 0.25         # association distance while recovering, m
     recovery_pyramid_levels: 4                  # pyramid levels while recovering
     coarse:
@@ -103,9 +106,9 @@ pipeline:
   keyframes:
     max_translation_m: 0.08                     # new keyframe after this much motion, metres
     max_rotation_deg: 8.0                       # ... or this much rotation, degrees
-    min_overlap: 0.85                           # ... or when the inlier ratio drops below this, [0, 1]
+    min_overlap: 0.85                           # ... or when the overlap drops below this, [0, 1]
     max_interval: 5                             # ... or after this many frames (>= 1)
-    urgent_overlap: 0.5                         # below this inlier ratio a keyframe interrupts mapping of the previous one, [0, min_overlap]
+    urgent_overlap: 0.5                         # below this overlap a keyframe interrupts mapping of the previous one, [0, min_overlap]
   mapping:
     window_size: 8                              # keyframes in the sliding window (>= 1)
     max_iterations: 30                          # optimisation iterations per keyframe (>= 0)
@@ -113,15 +116,17 @@ pipeline:
     pixel_stride: 1                             # optimise on every n-th pixel in x and y (>= 1)
     color_weight: 0.8                           # L1 colour loss weight (GS-SLAM 0.8)
     depth_weight: 0.3                           # L1 depth loss weight (GS-SLAM 0.3), per metre
-    isotropy_weight: 1.0                        # weight of L_iso (mapping_loss.hpp: mean over visible Gaussians of 1/3 sum_k |s_k - mean(s)|, s in metres)
+    isotropy_weight: 1.0                        # weight of L_iso (mapping_loss.hpp: mean over visible Gaussians of 1/2 |s_a - s_b| of the two largest std-devs, metres)
     lr_means_m: 5.0e-4                          # means, metres
     lr_log_scales: 0.03                         # log-scales
     lr_quats: 0.001                             # quaternion components
     lr_opacity_logits: 0.05                     # opacity logits
     lr_sh_dc: 0.03                              # SH DC coefficients
     seed_pixel_stride: 2                        # expansion samples every n-th pixel (>= 1)
-    seed_scale_factor: 0.15                     # new Gaussian std-dev as a fraction of the seeding grid spacing on the surface (seed_pixel_stride px)
-    seed_opacity: 0.9                           # opacity of new Gaussians, (0, 1)
+    seed_scale_factor: 0.5                      # new Gaussian in-plane std-dev on the image as a fraction of the seeding grid spacing (seed_pixel_stride px)
+    seed_surfels: true                          # seeds are flat discs on the local depth surface (false: spheres)
+    seed_thickness_ratio: 0.1                   # surfel std-dev along its normal / in-plane, (0, 1]
+    seed_opacity: 0.95                          # opacity of new Gaussians, (0, 1)
     seed_missing_depth: true                    # also seed holes without observed depth (row-nearest depth)
     expand_min_alpha: 0.5                       # render opacity below this = hole
     expand_depth_error_m: 0.05                  # observed surface in front of the render by more = new

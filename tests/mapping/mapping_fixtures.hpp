@@ -45,9 +45,6 @@ inline MapperConfig test_mapper_config(int iterations = 10) {
   MapperConfig config;
   config.budget_ms = 0.0;
   config.max_iterations = iterations;
-  // Seeds that cover every pixel at seeding time, which these tests check; the pipeline default
-  // (smaller seeds) trades that coverage for less depth bias in tracking.
-  config.seed_scale_factor = 0.5;
   return config;
 }
 

@@ -25,7 +25,11 @@ TEST(Mapper, FirstKeyframeInitialisesTheMap) {
 
   raster::Rasterizer raster(test_raster_config());
   const raster::RenderOutput& render = render_at(raster, mapper.map(), kf.frame, kf.T_w_c);
-  EXPECT_GT(opaque_fraction(render, kf.frame, 0.9f), 0.97);
+  // Holes are what tracking and expansion test (opacity 0.5); the surfel grid leaves ~0.9-0.95 at
+  // the centre between four seeds by construction (depth_seeding.hpp), and the depth loss no
+  // longer inflates opacity (mapping_loss.hpp), so most but not all pixels reach 0.9.
+  EXPECT_GT(opaque_fraction(render, kf.frame, 0.5f), 0.995);
+  EXPECT_GT(opaque_fraction(render, kf.frame, 0.9f), 0.92);
   EXPECT_GT(render_psnr(render, kf.frame), 25.0);
   // Statistics come from the render of the new keyframe after optimisation.
   int64_t seen = 0;

@@ -150,18 +150,44 @@ TEST(MappingLoss, ImageLossWeightsMasksAndSkipsInvalidDepth) {
   r.height = 1;
   r.color = {0.6f, 0.4f, 0.5f, 0.7f, 0.7f, 0.7f, 0.0f, 0.0f, 0.0f};
   r.depth = {2.5f, 1.0f, 0.0f};
+  r.alpha = {1.0f, 1.0f, 1.0f};
   const ImageLossWeights w{0.8f, 0.3f};
-  std::vector<float> v_color(9, 9.0f), v_depth(3, 9.0f);
-  const double loss = image_loss(r, f, {}, w, v_color.data(), v_depth.data());
+  std::vector<float> v_color(9, 9.0f), v_depth(3, 9.0f), v_alpha(3, 9.0f);
+  const double loss = image_loss(r, f, {}, w, v_color.data(), v_depth.data(), v_alpha.data());
   const double expected = (0.8 * (0.1 + 0.1 + 0.0) / 3.0 + 0.3 * 0.5 + 0.8 * 0.2) / 3.0;
   EXPECT_NEAR(loss, expected, 1e-6);
   EXPECT_NEAR(v_color[0], 0.8f / 3.0f / 3.0f, 1e-7f);
   EXPECT_NEAR(v_color[1], -0.8f / 3.0f / 3.0f, 1e-7f);
   EXPECT_EQ(v_color[2], 0.0f);
   EXPECT_NEAR(v_depth[0], 0.3f / 3.0f, 1e-7f);
+  EXPECT_NEAR(v_alpha[0], -0.3f / 3.0f * 2.0f, 1e-7f);     // d|D - O D*|/dO = -D* sign
   EXPECT_EQ(v_depth[1], 0.0f);                              // invalid observed depth
+  EXPECT_EQ(v_alpha[1], 0.0f);
   for (int k = 6; k < 9; ++k) EXPECT_EQ(v_color[k], 0.0f);  // masked
   EXPECT_EQ(v_depth[2], 0.0f);
+  EXPECT_EQ(v_alpha[2], 0.0f);
+}
+
+// Partial coverage at the observed depth (D / O = D*) costs nothing: the depth term does not push
+// surfaces behind the observed one to make up for O < 1.
+TEST(MappingLoss, DepthTermIsZeroAtTheObservedDepthWhateverTheOpacity) {
+  ProcessedFrame f;
+  f.rgb = cv::Mat(1, 2, CV_32FC3, cv::Scalar(0.5, 0.5, 0.5));
+  f.depth_m = (cv::Mat_<float>(1, 2) << 2.0f, 2.0f);
+  f.weight = (cv::Mat_<float>(1, 2) << 1.0f, 1.0f);
+  raster::RenderOutput r;
+  r.width = 2;
+  r.height = 1;
+  r.color.assign(6, 0.5f);
+  r.alpha = {0.6f, 0.6f};
+  r.depth = {1.2f, 1.26f};  // D / O = 2.0 (right) and 2.1 (10 cm behind)
+  std::vector<float> v_color(6), v_depth(2), v_alpha(2);
+  const double loss =
+      image_loss(r, f, {}, ImageLossWeights{0.0f, 1.0f}, v_color.data(), v_depth.data(), v_alpha.data());
+  EXPECT_NEAR(loss, 0.6 * 0.1 / 2.0, 1e-6);  // only the second pixel, weighted by O
+  EXPECT_EQ(v_depth[0], 0.0f);
+  EXPECT_EQ(v_alpha[0], 0.0f);
+  EXPECT_GT(v_depth[1], 0.0f);
 }
 
 TEST(MapExpansion, SkipMaskSeedsHolesNewSurfacesAndWrongColours) {

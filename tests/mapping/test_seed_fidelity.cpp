@@ -63,12 +63,14 @@ TEST(SeedFidelity, SeededOnlyMapCoversItsViewAndNearbyViews) {
   const double kFrameS = 1.0 / 30.0;
   struct Case {
     int frames_away;
-    double min_coverage, min_psnr_db, max_depth_median_m;
+    double min_coverage, min_psnr_db, max_depth_median_m, max_depth_p90_m;
   };
-  // Measured (320x240, stride 2 surfels): own view coverage 1.000, 3 frames 0.99x, 10 frames
-  // 0.9x as the camera reveals unseen surface; bounds leave a margin.
-  for (const Case c : {Case{0, 0.995, 24.0, 0.004}, Case{3, 0.97, 20.0, 0.006},
-                       Case{10, 0.85, 18.0, 0.008}}) {
+  // Measured (320x240, stride 2 surfels, opacity 0.95): coverage 1.000 / 0.981 / 0.927 (the
+  // camera reveals unseen surface), PSNR 27.4 / 22.4 / 17.1 dB, depth error median 0.04 mm and
+  // p90 0.7-0.8 mm at all three. With centre depth instead of per-pixel depth the p90 was 16 mm,
+  // with the old isotropic 0.15x seeds the own-view coverage was far below 1.
+  for (const Case c : {Case{0, 0.995, 25.0, 5e-4, 2e-3}, Case{3, 0.97, 20.5, 5e-4, 2e-3},
+                       Case{10, 0.90, 15.5, 5e-4, 2e-3}}) {
     const double t = c.frames_away * kFrameS;
     const ProcessedFrame f = default_frame(t);
     const ViewFidelity v =
@@ -80,6 +82,7 @@ TEST(SeedFidelity, SeededOnlyMapCoversItsViewAndNearbyViews) {
     EXPECT_GE(v.coverage, c.min_coverage) << c.frames_away << " frames away";
     EXPECT_GE(v.psnr_db, c.min_psnr_db) << c.frames_away << " frames away";
     EXPECT_LE(v.depth_median_m, c.max_depth_median_m) << c.frames_away << " frames away";
+    EXPECT_LE(v.depth_p90_m, c.max_depth_p90_m) << c.frames_away << " frames away";
   }
 }
 

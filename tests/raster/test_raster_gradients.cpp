@@ -176,6 +176,20 @@ TEST(RasterGradients, DegenerateFlatScale) {
   expect_touches(g, {flat, needle});
 }
 
+// Per-pixel depth of flat Gaussians: a surfel tilted 60 degrees and one near grazing (its slope
+// clamped), over a context, so depth gradients flow through the slope (projection.hpp).
+TEST(RasterGradients, TiltedSurfelsPerPixelDepth) {
+  EdgeScene s;
+  s.add_context();
+  const int tilted = s.add(26.0, 20.0, 1.4, {0.1, 0.08, 1e-3}, 0.85, {0.7, 0.2, 0.4},
+                           {0.866, 0.5, 0.0, 0.0});
+  const int grazing = s.add(40.0, 30.0, 1.9, {0.12, 0.1, 1e-3}, 0.7, {0.2, 0.6, 0.9},
+                            {0.72, 0.0, 0.69, 0.0});
+  raster::RenderGradients g;
+  s.check(fd_config(), 12, &g);
+  expect_touches(g, {tilted, grazing});
+}
+
 TEST(RasterGradients, NearIdentityRotation) {
   EdgeScene s;
   s.add_context();
@@ -207,15 +221,18 @@ TEST(RasterGradients, FullyOccludedGaussianHasTinyGradient) {
 
 TEST(RasterGradients, SaturatingAlphaHasNoOpacityGradient) {
   // A huge Gaussian with o ~ 1: alpha > alpha_max on every pixel, so it is clamped everywhere and
-  // nothing that only acts through alpha (opacity, scale, rotation) has a gradient.
+  // nothing that only acts through alpha has a gradient: not its opacity, and, since it is
+  // isotropic, not a uniform change of scale or a rotation. (Each axis scale alone does act: it
+  // tilts the per-pixel depth, projection.hpp depth_slope.)
   EdgeScene s;
   const int sat = s.add(32.0, 24.0, 2.0, {20.0, 20.0, 20.0}, 0.99999, {0.5, 0.6, 0.7});
   s.add(20.0, 18.0, 3.0, {0.15, 0.1, 0.05}, 0.7, {0.8, 0.3, 0.5});
   raster::RenderGradients g;
   s.check(fd_config(), 10, &g);
   EXPECT_EQ(g.v_opacity_logits[sat], 0.0f);
-  for (int k = 0; k < 3; ++k) EXPECT_EQ(g.v_log_scales[3 * sat + k], 0.0f);
-  for (int k = 0; k < 4; ++k) EXPECT_EQ(g.v_quats[4 * sat + k], 0.0f);
+  const float* v_s = &g.v_log_scales[3 * sat];
+  EXPECT_NEAR(v_s[0] + v_s[1] + v_s[2], 0.0f, 1e-4f * (std::abs(v_s[0]) + std::abs(v_s[1]) + 1.0f));
+  for (int k = 0; k < 4; ++k) EXPECT_NEAR(g.v_quats[4 * sat + k], 0.0f, 1e-4f);
   EXPECT_NE(g.v_sh_dc[3 * sat], 0.0f);
 }
 

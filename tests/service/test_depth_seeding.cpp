@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+#include <algorithm>
+
 #include "core/mapping/depth_seeding.hpp"
 
 namespace splatmap {
@@ -28,12 +31,46 @@ TEST(DepthSeeding, PlacesGaussiansOnTheBackProjectedSurface) {
     const GaussianParams g = map.get(i);
     const Eigen::Vector3d p_c = T_w_c.inverse() * g.mean.cast<double>();
     EXPECT_NEAR(p_c.z(), 2.0, 1e-5);
-    // Std-dev = scale_factor * grid spacing on the surface = 0.5 * 8 * 2 / 525.
-    EXPECT_NEAR(std::exp(g.log_scale.x()), 0.5 * 8 * 2.0 / 525.0, 1e-6);
+    // A fronto-parallel surfel: in-plane std-dev = scale_factor * grid spacing on the surface =
+    // 0.5 * 8 * 2 / 525, thickness_ratio of that along the camera's optical axis.
+    Eigen::Vector3f s = g.log_scale.array().exp();
+    std::sort(s.data(), s.data() + 3);
+    EXPECT_NEAR(s[2], 0.5 * 8 * 2.0 / 525.0, 1e-6);
+    EXPECT_NEAR(s[1], 0.5 * 8 * 2.0 / 525.0, 1e-6);
+    EXPECT_NEAR(s[0], cfg.thickness_ratio * 0.5 * 8 * 2.0 / 525.0, 1e-6);
     EXPECT_NEAR(sh_dc_to_rgb(g.sh_dc.x()), 1.0, 1e-6);
     EXPECT_NEAR(sh_dc_to_rgb(g.sh_dc.y()), 128 / 255.0, 1e-6);
     EXPECT_NEAR(sigmoid(g.opacity_logit), cfg.initial_opacity, 1e-6);
     EXPECT_EQ(map.stats().created_frame[i], 7);
+  }
+}
+
+// On a slanted plane (depth grows 0.5 mm per pixel to the right) every surfel projects to an
+// isotropic image footprint of scale_factor * stride pixels: seeds tile the image whatever the slant.
+TEST(DepthSeeding, SurfelsOnASlantedPlaneProjectToTheGridFootprint) {
+  RgbdFrame f = flat_frame(2.0f);
+  for (int v = 0; v < f.height(); ++v) {
+    for (int u = 0; u < f.width(); ++u) f.depth_m.at<float>(v, u) = 1.5f + 5e-4f * u;
+  }
+  GaussianMap map;
+  DepthSeedingConfig cfg;
+  ASSERT_GT(seed_gaussians_from_depth(f, SE3(), cfg, 0, map), 1000);
+  const PinholeCamera& cam = f.camera;
+  const double sigma_px = cfg.scale_factor * cfg.pixel_stride;
+  for (size_t i = 0; i < map.size(); i += 131) {
+    const GaussianParams g = map.get(i);
+    const Eigen::Vector3d p = g.mean.cast<double>();
+    const Eigen::Quaterniond q(g.quat[0], g.quat[1], g.quat[2], g.quat[3]);
+    const Eigen::Vector3d sc = g.log_scale.cast<double>().array().exp();
+    const Eigen::Matrix3d M = q.toRotationMatrix() * sc.asDiagonal();
+    Eigen::Matrix<double, 2, 3> J;
+    J << cam.fx / p.z(), 0, -cam.fx * p.x() / (p.z() * p.z()), 0, cam.fy / p.z(),
+        -cam.fy * p.y() / (p.z() * p.z());
+    const Eigen::Matrix2d cov2d = J * M * M.transpose() * J.transpose();
+    // Up to the thin axis' own projection (thickness_ratio^2 of it at most).
+    EXPECT_NEAR(cov2d(0, 0), sigma_px * sigma_px, 0.02 * sigma_px * sigma_px) << i;
+    EXPECT_NEAR(cov2d(1, 1), sigma_px * sigma_px, 0.02 * sigma_px * sigma_px) << i;
+    EXPECT_NEAR(cov2d(0, 1), 0.0, 0.02 * sigma_px * sigma_px) << i;
   }
 }
 

@@ -1,5 +1,7 @@
 #include "tests/support/reference_renderer.hpp"
 
+#include "core/raster/projection.hpp"
+
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -16,7 +18,8 @@ constexpr double kDepthTieRel = 1e-5;
 /// Extra margin (in exponent units) of the exact pre-test that skips exp() far outside support.
 constexpr double kPretestMargin = 1.0;
 
-constexpr uint32_t kClampX = 1u, kClampY = 2u, kClampColor0 = 4u;
+constexpr uint32_t kClampX = 1u, kClampY = 2u, kClampColor0 = 4u, kClampSlopeX = 32u,
+                   kClampSlopeY = 64u;
 
 uint64_t mix(uint64_t h, uint64_t v) {
   constexpr uint64_t kFnvPrime = 1099511628211ull;
@@ -68,7 +71,7 @@ PixelResult render_pixel(const std::vector<RefProjected>& proj, const std::vecto
     }
     const double w = alpha * r.transmittance;
     r.color += w * p.color;
-    r.depth += w * p.depth_m;
+    r.depth += w * (p.depth_m + p.depth_slope.dot(d));
     out.contribution[n] += w;
     out.visible[n] = 1;
     r.transmittance = next_t;
@@ -171,6 +174,18 @@ RefProjected reference_project(const RefGaussians& g, size_t i, const RefView& v
   p.conic = p.cov2d.inverse();
   p.mean2d = {cam.fx * p_c.x() / z + cam.cx, cam.fy * p_c.y() / z + cam.cy};
   p.depth_m = z;
+  // Depth of maximum response along the ray r = (x', y', 1): t(r) = r^T P p_c / r^T P r with
+  // P = Sigma_c^-1; its derivative at r = p_c / z is -P p_c z^2 / (p_c^T P p_c).
+  const Eigen::Matrix3d R_c_w = view.T_c_w.rotation_matrix();
+  // P from the factor, R S^-2 R^T: inverting Sigma itself loses the digits of a thin axis.
+  const Eigen::Matrix3d R_c = R_c_w * q.toRotationMatrix();
+  const Eigen::Matrix3d P =
+      R_c * scale.array().square().inverse().matrix().asDiagonal() * R_c.transpose();
+  const Eigen::Vector3d Pp = P * p_c;
+  const double k = -z * z / p_c.dot(Pp);
+  const double lim = raster::kMaxDepthSlope * z;
+  p.depth_slope = {clamp_ratio(k * Pp.x() / cam.fx, lim / cam.fx, kClampSlopeX, p.kink_flags),
+                   clamp_ratio(k * Pp.y() / cam.fy, lim / cam.fy, kClampSlopeY, p.kink_flags)};
   p.opacity = opacity;
   for (int c = 0; c < 3; ++c) {
     const double raw = 0.5 + static_cast<double>(kShC0) * g.sh_dc[3 * i + c];

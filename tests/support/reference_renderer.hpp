@@ -47,10 +47,11 @@ struct RefProjected {
   Eigen::Matrix2d cov2d = Eigen::Matrix2d::Zero();
   Eigen::Matrix2d conic = Eigen::Matrix2d::Zero();
   double depth_m = 0.0;
+  Eigen::Vector2d depth_slope = Eigen::Vector2d::Zero();  ///< per-pixel depth z + g . (u - mean)
   double opacity = 0.0;
   Eigen::Vector3d color = Eigen::Vector3d::Zero();
   double radius_px = 0.0;   ///< semi-major axis of the support ellipse alpha >= alpha_min
-  uint32_t kink_flags = 0;  ///< which clamps are active (frustum x/y, colour r/g/b)
+  uint32_t kink_flags = 0;  ///< which clamps are active (frustum x/y, colour r/g/b, slope)
 };
 
 struct RefOutput {

@@ -34,7 +34,7 @@ inline GaussianMap seeded_map(const std::vector<ProcessedFrame>& frames, int pix
   GaussianMap map;
   DepthSeedingConfig seeding;
   seeding.pixel_stride = pixel_stride;
-  seeding.scale_factor = 0.7;
+  seeding.scale_factor = 0.5;
   for (const ProcessedFrame& f : frames) {
     seed_gaussians_from_depth(to_rgbd_frame(f), *f.T_w_c_gt, seeding, f.index, map);
   }
