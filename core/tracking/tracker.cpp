@@ -68,6 +68,12 @@ Status TrackerConfig::validate() const {
   if (!(recovery_budget_ms >= 0.0 && std::isfinite(recovery_budget_ms))) {
     return bad("tracking.recovery_budget_ms must be finite and >= 0");
   }
+  if (!(recovery_min_inlier_ratio >= 0.0 && recovery_min_inlier_ratio < 1.0)) {
+    return bad("tracking.recovery_min_inlier_ratio must be in [0, 1)");
+  }
+  if (!(recovery_min_coverage >= 0.0 && recovery_min_coverage < 1.0)) {
+    return bad("tracking.recovery_min_coverage must be in [0, 1)");
+  }
   if (!(reinit_after_s > 0.0 && std::isfinite(reinit_after_s))) {
     return bad("tracking.reinit_after_s must be finite and > 0");
   }
@@ -109,10 +115,14 @@ void Tracker::accept(const SE3& T_w_c, double t_s) {
   t_prev_s_ = t_s;
 }
 
-bool Tracker::quality_ok(const CoarseResult& r, const SE3& prediction) const {
+bool Tracker::quality_ok(const CoarseResult& r, const SE3& prediction, bool relocalising) const {
   if (!r.valid) return false;
   if (r.inlier_ratio < config_.lost_min_inlier_ratio) return false;
   if (r.coverage < config_.lost_min_coverage) return false;
+  if (relocalising && (r.inlier_ratio < config_.recovery_min_inlier_ratio ||
+                       r.coverage < config_.recovery_min_coverage)) {
+    return false;
+  }
   if (r.rms_geo_m > config_.lost_max_rms_geo_m) return false;
   const SE3 jump = prediction.inverse() * r.T_w_c;
   return jump.translation().norm() <= config_.lost_max_jump_m &&
@@ -215,7 +225,7 @@ bool Tracker::relocalise(const ProcessedFrame& frame, const GaussianMap& map,
     if (!rough.valid) continue;
     render_model(map, frame.camera, rough.T_w_c);
     const CoarseResult r = coarse_.track(frame, model_, rough.T_w_c);
-    if (!quality_ok(r, rough.T_w_c)) continue;
+    if (!quality_ok(r, rough.T_w_c, true)) continue;
     out.T_w_c = r.T_w_c;
     out.quality.inlier_ratio = r.inlier_ratio;
     out.quality.coverage = r.coverage;

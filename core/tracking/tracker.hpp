@@ -53,13 +53,17 @@ struct TrackerConfig {
   bool fine_enabled = false;  ///< run the fine (render-and-compare) stage
   double budget_ms = 70.0;    ///< per-frame tracking budget (render+coarse+fine), ms; <= 0 = none
   double model_min_alpha = 0.5;        ///< model pixels with less rendered opacity are holes
-  double lost_min_inlier_ratio = 0.5;  ///< lost below this inlier ratio (over covered pixels)
-  double lost_min_coverage = 0.05;     ///< lost when the map covers less of the frame than this
+  double lost_min_inlier_ratio = 0.7;  ///< lost below this inlier ratio (over covered pixels)
+  double lost_min_coverage = 0.3;      ///< lost when the map covers less of the frame than this
   double lost_max_rms_geo_m = 0.03;    ///< lost above this point-to-plane RMS, metres
   double lost_max_jump_m = 0.3;        ///< lost if the pose moves further from the prediction, m
   double lost_max_jump_deg = 30.0;     ///< ... or turns further from it, degrees
   int recovery_keyframes = 2;          ///< keyframes tried per lost frame at least (>= 1)
   double recovery_budget_ms = 60.0;    ///< more keyframes are tried while this lasts, ms
+  /// Relocalisation has no prediction to check a jump against, and point-to-plane residuals
+  /// alone can slide along a wall: it must explain more of the frame than tracking must.
+  double recovery_min_inlier_ratio = 0.85;  ///< a relocalised pose needs this inlier ratio
+  double recovery_min_coverage = 0.6;       ///< ... and this coverage
   // Frame time; SlamPipeline starts the segment and keeps the old map for relocalisation.
   double reinit_after_s = 1.0;  ///< lost for longer than this: a new map segment starts at the last good pose, s
   double recovery_max_point_distance_m = 0.25;  ///< association distance while recovering, m
@@ -105,7 +109,7 @@ class Tracker {
 
  private:
   SE3 predict(double t_s) const;
-  bool quality_ok(const CoarseResult& r, const SE3& prediction) const;
+  bool quality_ok(const CoarseResult& r, const SE3& prediction, bool relocalising = false) const;
   void render_model(const GaussianMap& map, const PinholeCamera& camera, const SE3& T_w_m);
   void accept(const SE3& T_w_c, double t_s);
 

@@ -11,13 +11,15 @@ tracking:
   fine_enabled: false                  # run the fine (render-and-compare) stage
   budget_ms: 70.0                      # per-frame tracking budget (render+coarse+fine), ms; <= 0 = none
   model_min_alpha: 0.5                 # model pixels with less rendered opacity are holes
-  lost_min_inlier_ratio: 0.5           # lost below this inlier ratio (over covered pixels)
-  lost_min_coverage: 0.05              # lost when the map covers less of the frame than this
+  lost_min_inlier_ratio: 0.7           # lost below this inlier ratio (over covered pixels)
+  lost_min_coverage: 0.3               # lost when the map covers less of the frame than this
   lost_max_rms_geo_m: 0.03             # lost above this point-to-plane RMS, metres
   lost_max_jump_m: 0.3                 # lost if the pose moves further from the prediction, m
   lost_max_jump_deg: 30.0              # ... or turns further from it, degrees
   recovery_keyframes: 2                # keyframes tried per lost frame at least (>= 1)
   recovery_budget_ms: 60.0             # more keyframes are tried while this lasts, ms
+  recovery_min_inlier_ratio: 0.85      # a relocalised pose needs this inlier ratio
+  recovery_min_coverage: 0.6           # ... and this coverage
   reinit_after_s: 1.0                  # lost for longer than this: a new map segment starts at the last good pose, s
   recovery_max_point_distance_m: 0.25  # association distance while recovering, m
   recovery_pyramid_levels: 4           # pyramid levels while recovering

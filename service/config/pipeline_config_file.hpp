@@ -62,6 +62,9 @@ void visit_pipeline_config_fields(C& c, Visitor&& v) {
     "keyframes tried per lost frame at least (>= 1)");
   v("tracking.recovery_budget_ms", c.tracking.recovery_budget_ms,
     "more keyframes are tried while this lasts, ms");
+  v("tracking.recovery_min_inlier_ratio", c.tracking.recovery_min_inlier_ratio,
+    "a relocalised pose needs this inlier ratio");
+  v("tracking.recovery_min_coverage", c.tracking.recovery_min_coverage, "... and this coverage");
   v("tracking.reinit_after_s", c.tracking.reinit_after_s,
     "lost for longer than this: a new map segment starts at the last good pose, s");
   v("tracking.recovery_max_point_distance_m", c.tracking.recovery_max_point_distance_m,

@@ -95,49 +95,56 @@ TEST(Pipeline, SwappedFramesAreLostThenRecovered) {
   EXPECT_TRUE(recovered);
 }
 
-// Never lost forever: the camera looks somewhere unrelated (the unmapped opposite side of the
-// room) for 2 s. Tracking is lost, a new map segment starts after tracking.reinit_after_s with
-// poses still flowing, and when the real view returns, relocalisation against the kept map
-// brings tracking back into the first map's frame, with the right pose.
+// Never lost forever: the stream shows something unrelated (the unmapped opposite side of the
+// room, as if the camera were swapped or carried away) for 2 s, then goes on where it left off.
+// Tracking is lost, a new map segment starts after tracking.reinit_after_s with poses still
+// flowing, and when the real view returns, relocalisation against the kept map brings tracking
+// back into the first map's frame, with the right pose.
 TEST(Pipeline, UnrelatedFramesForTwoSecondsStartASegmentThenTrackingReturnsToTheMap) {
   constexpr int kBefore = 30, kAway = 60, kAfter = 60;  // frames at 30 Hz
-  SyntheticSource source = make_source(kBefore + kAway + kAfter);
-  PipelineConfig config = test::fast_pipeline_config();
-  SlamPipeline pipeline(config);
+  constexpr double kFrameS = 1.0 / 30.0;
+  SyntheticSource source = make_source(kBefore + kAfter);
+  SlamPipeline pipeline(test::fast_pipeline_config());
   Vector6d xi = Vector6d::Zero();
   xi(4) = 3.14159;  // about camera y (down): looking backwards
   const SE3 T_w_away = SyntheticSource::pose_at(0.5) * SE3::exp(xi);
   RgbdFrame frame;
   SE3 T_gt0;
-  int new_segment_at = -1, recovered_at = -1, lost_after_return = 0;
+  int new_segment_at = -1, recovered_at = -1;
   double max_err_m = 0.0;
-  for (int i = 0; source.next(frame).status == ReadStatus::kFrame; ++i) {
-    if (i == 0) T_gt0 = *frame.T_w_c_gt;
+  for (int i = 0; i < kBefore + kAway + kAfter; ++i) {
     const bool away = i >= kBefore && i < kBefore + kAway;
-    if (away) source.render(T_w_away, frame.t_s, frame);
+    if (away) {
+      source.render(T_w_away, i * kFrameS, frame);
+    } else {
+      ASSERT_EQ(source.next(frame).status, ReadStatus::kFrame);
+    }
+    frame.index = i;
+    frame.t_s = i * kFrameS;  // time goes on through the gap
+    if (i == 0) T_gt0 = *frame.T_w_c_gt;
     const FrameResult r = pipeline.process(frame);
     if (i < kBefore) {
       ASSERT_NE(r.state, TrackingState::kLost) << "frame " << i;
     }
-    if (away && r.state == TrackingState::kNewSegment) {
+    if (r.state == TrackingState::kNewSegment) {
       EXPECT_EQ(new_segment_at, -1) << "a second new segment at frame " << i;
       new_segment_at = i;
       EXPECT_EQ(r.segment, 1);
     }
-    if (i >= kBefore + kAway) {
-      if (r.state == TrackingState::kRecovered && recovered_at < 0) recovered_at = i;
-      lost_after_return += r.state == TrackingState::kLost ? 1 : 0;
+    if (i >= kBefore + kAway && r.state == TrackingState::kRecovered && recovered_at < 0) {
+      recovered_at = i;
     }
     if (recovered_at >= 0) {
       EXPECT_EQ(r.segment, 0) << "frame " << i;
+      EXPECT_NE(r.state, TrackingState::kLost) << "frame " << i;
       // The estimate's world frame is the first camera's.
       const SE3 err = (T_gt0.inverse() * *frame.T_w_c_gt).inverse() * r.T_w_c;
       max_err_m = std::max(max_err_m, err.translation().norm());
     }
   }
-  std::printf("new segment at frame %d, back in the first map at frame %d, %d frames lost after "
-              "the return, max error since %.2f cm\n",
-              new_segment_at, recovered_at, lost_after_return, 100.0 * max_err_m);
+  std::printf("new segment at frame %d, back in the first map at frame %d, max error since %.2f "
+              "cm\n",
+              new_segment_at, recovered_at, 100.0 * max_err_m);
   // reinit_after_s (1 s) after the last good frame, give or take a frame.
   EXPECT_NEAR(new_segment_at, kBefore + 30, 2);
   ASSERT_GE(recovered_at, kBefore + kAway);
