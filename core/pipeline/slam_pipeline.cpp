@@ -73,6 +73,7 @@ FrameResult SlamPipeline::track(const RgbdFrame& frame) {
   }
   const TrackingResult tracked = tracker_.track(frame_, *map, keyframe_poses_);
   out.T_w_c = tracked.T_w_c;
+  out.T_w_predicted = tracked.T_w_predicted;
   out.state = tracked.state;
   out.quality = tracked.quality;
   out.timings.render_ms = tracked.render_ms;

@@ -62,6 +62,7 @@ struct FrameResult {
   int64_t index = 0;
   double t_s = 0.0;
   SE3 T_w_c;
+  SE3 T_w_predicted;  ///< the motion model's prediction (tracker.hpp)
   TrackingState state = TrackingState::kInitializing;
   TrackingQuality quality;
   bool is_keyframe = false;

@@ -153,6 +153,7 @@ TrackingResult Tracker::track(const ProcessedFrame& frame, const GaussianMap& ma
   TrackingResult out;
   const SE3 prediction = predict(frame.t_s);
   out.T_w_c = prediction;
+  out.T_w_predicted = prediction;
   if (lost_) {
     if (relocalise(frame, map, keyframe_poses, &recovery_cursor_, out)) {
       lost_ = false;

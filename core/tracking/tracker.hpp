@@ -75,6 +75,7 @@ struct TrackerConfig {
 
 struct TrackingResult {
   SE3 T_w_c;
+  SE3 T_w_predicted;  ///< the motion model's prediction the frame was tracked from
   TrackingState state = TrackingState::kInitializing;
   TrackingQuality quality;
   double render_ms = 0.0;  ///< model render at the prediction

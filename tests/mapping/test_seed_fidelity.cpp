@@ -86,6 +86,33 @@ TEST(SeedFidelity, SeededOnlyMapCoversItsViewAndNearbyViews) {
   }
 }
 
+// The optimiser only refines: after the shipped default iterations on two keyframes (budget off,
+// so the count does not depend on the machine), the map keeps its depth at a view between them.
+// The mapping depth term is what holds it: with colour alone, means, shapes and opacities drift
+// to fit the colour and the depth error grows (checked with the depth loss switched off).
+TEST(SeedFidelity, OptimisedMapKeepsItsDepth) {
+  MapperConfig config;
+  config.budget_ms = 0.0;
+  Mapper mapper(config, test::test_raster_config());
+  mapper.add_keyframe(first_keyframe());
+  Keyframe second;
+  second.id = 1;
+  second.frame = default_frame(0.2);
+  second.T_w_c = SyntheticSource::pose_at(0.2);
+  mapper.add_keyframe(std::move(second));
+  raster::Rasterizer raster(test::test_raster_config());
+  const ProcessedFrame f = default_frame(0.1);
+  const ViewFidelity v =
+      measure(test::render_at(raster, mapper.map(), f, SyntheticSource::pose_at(0.1)), f);
+  std::printf("optimised map (%d iterations per keyframe), between its keyframes: coverage %.4f, "
+              "PSNR %.2f dB, depth error median %.2f mm, p90 %.2f mm\n",
+              config.max_iterations, v.coverage, v.psnr_db, 1e3 * v.depth_median_m,
+              1e3 * v.depth_p90_m);
+  EXPECT_GE(v.coverage, 0.99);
+  EXPECT_LE(v.depth_median_m, 1e-3);
+  EXPECT_LE(v.depth_p90_m, 5e-3);
+}
+
 TEST(SeedFidelity, SurfelsAreFlatAndFollowTheSurface) {
   MapperConfig config;
   config.max_iterations = 0;

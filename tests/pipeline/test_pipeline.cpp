@@ -153,6 +153,44 @@ TEST(Pipeline, UnrelatedFramesForTwoSecondsStartASegmentThenTrackingReturnsToThe
   EXPECT_EQ(pipeline.segments_started(), 1);
 }
 
+// The motion model at work: the synthetic room at 5 Hz (every 6th frame, 6-10 cm and a few
+// degrees between frames) at the shipped defaults: every frame tracked, and the
+// constant-velocity prediction lands far closer to the tracked pose than the last pose does
+// (without prediction, or with a doubled velocity, the ratio is about 1: checked, README "Tests").
+TEST(Pipeline, FastMotionIsTrackedWithTheShippedDefaults) {
+  constexpr int kStep = 6;
+  SyntheticSource source = make_source(300);
+  SlamPipeline pipeline(PipelineConfig{});
+  Trajectory gt, est;
+  RgbdFrame frame;
+  int lost = 0;
+  std::vector<double> pred_err_m, step_m;
+  for (int i = 0; source.next(frame).status == ReadStatus::kFrame; ++i) {
+    if (i % kStep != 0) continue;
+    const FrameResult r = pipeline.process(frame);
+    lost += r.state == TrackingState::kLost || r.state == TrackingState::kNewSegment ? 1 : 0;
+    if (r.state == TrackingState::kTracking && !est.empty()) {
+      pred_err_m.push_back((r.T_w_predicted.inverse() * r.T_w_c).translation().norm());
+      step_m.push_back((est.back().T_w_c.inverse() * r.T_w_c).translation().norm());
+    }
+    gt.push_back({frame.t_s, *frame.T_w_c_gt});
+    est.push_back({r.t_s, r.T_w_c});
+  }
+  ASSERT_GT(pred_err_m.size(), 40u);
+  std::sort(pred_err_m.begin(), pred_err_m.end());
+  std::sort(step_m.begin(), step_m.end());
+  const double pred = pred_err_m[pred_err_m.size() / 2], step = step_m[step_m.size() / 2];
+  std::printf("5 Hz: median step %.2f cm, median prediction error %.2f cm\n", 100 * step,
+              100 * pred);
+  EXPECT_LT(pred, 0.4 * step);  // measured 0.22 (1.8 of 8.2 cm)
+  const Result<AteResult> ate = compute_ate(gt, est, AteConfig{});
+  ASSERT_TRUE(ate) << ate.error().to_string();
+  std::printf("5 Hz: ATE RMSE %.3f cm over %zu frames, %d lost\n", 100.0 * ate->error_m.rmse,
+              est.size(), lost);
+  EXPECT_EQ(lost, 0);
+  EXPECT_LT(ate->error_m.rmse, 0.05);
+}
+
 TEST(Pipeline, ConfigValidationNamesFields) {
   PipelineConfig c;
   c.tracking_threads = 0;

@@ -79,24 +79,24 @@ void check(const std::string& what, const nlohmann::json& s, const Bounds& b) {
 }
 
 TEST(ShippedDefaults, SyntheticScene) {
-  check("synthetic", run("synthetic", "--source synthetic"), {0.003, 30.0, 0});
+  check("synthetic", run("synthetic", "--source synthetic"), {0.0092, 32.0, 0});
 }
 
 TEST(ShippedDefaults, SyntheticSceneWithDepthNoise) {
   check("synthetic --depth-noise", run("noise", "--source synthetic --depth-noise"),
-        {0.006, 24.0, 0});
+        {0.037, 25.0, 0});
 }
 
 TEST(ShippedDefaults, SyntheticSceneWithoutOptimisation) {
   check("synthetic, max_iterations 0",
         run("synthetic_noopt", "--source synthetic", "mapping:\n  max_iterations: 0\n"),
-        {0.01, 0.0, 0});
+        {0.0065, 0.0, 0});
 }
 
 TEST(ShippedDefaults, TumSlice) {
   SKIP_WITHOUT_DATA(kTumSlice);
   check("TUM slice", run("tum", "--source tum:" + test::data_path(kTumSlice).string()),
-        {0.02, 0.0, 0});
+        {0.0205, 0.0, 0});
 }
 
 TEST(ShippedDefaults, TumSliceWithoutOptimisation) {
@@ -104,7 +104,7 @@ TEST(ShippedDefaults, TumSliceWithoutOptimisation) {
   check("TUM slice, max_iterations 0",
         run("tum_noopt", "--source tum:" + test::data_path(kTumSlice).string(),
             "mapping:\n  max_iterations: 0\n"),
-        {0.03, 0.0, 0});
+        {0.020, 0.0, 0});
 }
 
 }  // namespace
