@@ -29,8 +29,8 @@ struct DepthSeedingConfig {
   double initial_opacity = 0.9;  ///< opacity of new Gaussians, (0, 1)
   bool surfels = true;  ///< oriented flat seeds from depth tangents; false = isotropic spheres
   double thickness_ratio = 0.1;  ///< surfel std-dev along the normal / in-plane std-dev, (0, 1]
-  double edge_jump = 0.05;  ///< a neighbour is across a depth edge beyond this relative jump
-  double max_slope = 3.0;   ///< cap on |dz/du| in units of z / f (~72 deg from frontal)
+  double edge_jump = 0.05;       ///< a neighbour is across a depth edge beyond this relative jump
+  double max_slope = 3.0;        ///< cap on |dz/du| in units of z / f (~72 deg from frontal)
 
   /// Checks the fields; the error names the field and its bound.
   Status validate() const;

@@ -10,8 +10,9 @@
 // isotropy regulariser of the footprint
 //   L_iso = 1/|A| sum_{i in A} 1/2 |s_ia - s_ib|,  s = exp(log_scale) in metres,
 // with a, b the two largest axes of Gaussian i (the smallest is a surfel's thickness and stays
-// free: penalising it would inflate the flat seeds into blobs), over the set A of Gaussians visible in the render (so invisible Gaussians get no gradient and
-// the sparse Adam leaves them alone). d|x|/dx is taken as sign(x) (0 at 0).
+// free: penalising it would inflate the flat seeds into blobs), over the set A of Gaussians visible
+// in the render (so invisible Gaussians get no gradient and the sparse Adam leaves them alone).
+// d|x|/dx is taken as sign(x) (0 at 0).
 
 #include <cstdint>
 #include <span>

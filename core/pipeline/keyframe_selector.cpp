@@ -23,8 +23,8 @@ Status KeyframeConfig::validate() const {
 
 bool KeyframeSelector::select(const SE3& T_w_c, const TrackingQuality& quality) {
   ++frames_since_;
-  bool take = !has_last_ || frames_since_ >= config_.max_interval ||
-              quality.overlap < config_.min_overlap;
+  bool take =
+      !has_last_ || frames_since_ >= config_.max_interval || quality.overlap < config_.min_overlap;
   if (!take) {
     const SE3 motion = T_w_last_.inverse() * T_w_c;
     take = motion.translation().norm() > config_.max_translation_m ||

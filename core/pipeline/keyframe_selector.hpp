@@ -1,8 +1,8 @@
 #pragma once
 // Keyframe selection: a tracked frame becomes a keyframe when the camera has moved or turned
 // enough since the last keyframe, when the map covers too little of it (the coarse tracker's
-// overlap, associated / valid-depth pixels, is the measure), or when max_interval frames have passed (GS-SLAM uses
-// mu_k = 5 on TUM RGB-D).
+// overlap, associated / valid-depth pixels, is the measure), or when max_interval frames have
+// passed (GS-SLAM uses mu_k = 5 on TUM RGB-D).
 
 #include <cstdint>
 

@@ -144,10 +144,10 @@ class SlamPipeline {
   std::atomic<int64_t> keyframes_started_{0};  // last keyframe id map() began + 1
   std::atomic<int64_t> keyframes_mapped_{0};   // last keyframe id map() finished + 1
   std::atomic<bool> keyframe_waiting_{false};  // interrupts the mapper's optimisation
-  int segment_ = 0;                 // segment tracking is in
-  int segments_started_ = 0;        // segments started after the first
-  std::optional<KeptSegment> kept_;  // the segment kept for relocalisation
-  int kept_cursor_ = 0;             // keyframes of kept_ tried in this lost episode
+  int segment_ = 0;                            // segment tracking is in
+  int segments_started_ = 0;                   // segments started after the first
+  std::optional<KeptSegment> kept_;            // the segment kept for relocalisation
+  int kept_cursor_ = 0;                        // keyframes of kept_ tried in this lost episode
   // Mapping side.
   Mapper mapper_;
   // Shared: the published map.

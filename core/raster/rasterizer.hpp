@@ -23,7 +23,8 @@
 //   The Gaussian touches pixel u only where alpha_n(u) >= alpha_min (its support is the ellipse
 //   d^T conic d <= 2 ln(o_n / alpha_min); culled if o_n < alpha_min): tile culling is exact.
 //   Then alpha_n is clamped to alpha_max.
-// - Per pixel, Gaussians are composited in increasing z_n (centre depth) (ties: lower index first). Before adding
+// - Per pixel, Gaussians are composited in increasing z_n (centre depth) (ties: lower index first).
+// Before adding
 //   Gaussian n, if T * (1 - alpha_n) < transmittance_min, the pixel stops (n is not added).
 //
 // Backward: given dL/dC_final, dL/dD, dL/dO at the rendered pixels, returns dL/d(means,

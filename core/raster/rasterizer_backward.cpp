@@ -44,8 +44,8 @@ Vector6d gaussian_vjp(const RasterWorkspace& w, size_t g, bool want_gaussians,
   // Slot b is dL/db with b used twice in q: the symmetric matrix gradient has b / 2 off-diagonal.
   Eigen::Matrix2d v_conic;
   v_conic << v[kSlotConicA], 0.5 * v[kSlotConicB], 0.5 * v[kSlotConicB], v[kSlotConicC];
-  ProjectionGrad pg = project_vjp(view, p_c, cov.M, pr, Eigen::Vector2d(v[kSlotMeanX], v[kSlotMeanY]),
-                                  v_conic, v[kSlotDepth]);
+  ProjectionGrad pg = project_vjp(
+      view, p_c, cov.M, pr, Eigen::Vector2d(v[kSlotMeanX], v[kSlotMeanY]), v_conic, v[kSlotDepth]);
   const Eigen::Matrix3d A_slope = depth_slope_vjp(
       view, p_c, cov.M, Eigen::Vector2d(v[kSlotSlopeX], v[kSlotSlopeY]), pg.v_p_c, pg.v_M);
   if (want_gaussians) {

@@ -45,9 +45,9 @@ struct CoarseResult {
   /// At level 0: associated (within thresholds) / covered pixels, i.e. over the points that land
   /// on the map's rendered surface: holes of a young map are not outliers.
   double inlier_ratio = 0.0;
-  double coverage = 0.0;  ///< at level 0: covered / valid-depth pixels (how much the map sees)
-  double overlap = 0.0;   ///< at level 0: associated / valid-depth pixels (= coverage * ratio)
-  int num_covered = 0;    ///< covered count at level 0
+  double coverage = 0.0;       ///< at level 0: covered / valid-depth pixels (how much the map sees)
+  double overlap = 0.0;        ///< at level 0: associated / valid-depth pixels (= coverage * ratio)
+  int num_covered = 0;         ///< covered count at level 0
   double rms_geo_m = 0.0;      ///< RMS point-to-plane residual of the inliers at level 0, metres
   double rms_photo = 0.0;      ///< RMS photometric residual of the inliers at level 0
   int num_inliers = 0;         ///< inlier count at level 0

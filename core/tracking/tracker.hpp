@@ -65,7 +65,7 @@ struct TrackerConfig {
   double recovery_min_inlier_ratio = 0.85;  ///< a relocalised pose needs this inlier ratio
   double recovery_min_coverage = 0.6;       ///< ... and this coverage
   // Frame time; SlamPipeline starts the segment and keeps the old map for relocalisation.
-  double reinit_after_s = 1.0;  ///< lost for longer than this: a new map segment starts at the last good pose, s
+  double reinit_after_s = 1.0;  ///< lost longer than this: new map segment at the last good pose, s
   double recovery_max_point_distance_m = 0.25;  ///< association distance while recovering, m
   int recovery_pyramid_levels = 4;              ///< pyramid levels while recovering
 
@@ -125,7 +125,7 @@ class Tracker {
   double t_prev_s_ = 0.0;
   double dt_prev_s_ = 0.0;  // time between the last two accepted poses, 0 = no velocity
   bool lost_ = false;
-  int recovery_cursor_ = 0;  // keyframes tried against the current map in this lost episode
+  int recovery_cursor_ = 0;          // keyframes tried against the current map in this lost episode
   std::vector<int> recovery_order_;  // scratch of relocalise()
 };
 

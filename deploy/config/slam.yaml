@@ -20,7 +20,7 @@ tracking:
   recovery_budget_ms: 60.0             # more keyframes are tried while this lasts, ms
   recovery_min_inlier_ratio: 0.85      # a relocalised pose needs this inlier ratio
   recovery_min_coverage: 0.6           # ... and this coverage
-  reinit_after_s: 1.0                  # lost for longer than this: a new map segment starts at the last good pose, s
+  reinit_after_s: 1.0                  # lost longer than this: new map segment at the last good pose, s
   recovery_max_point_distance_m: 0.25  # association distance while recovering, m
   recovery_pyramid_levels: 4           # pyramid levels while recovering
   coarse:

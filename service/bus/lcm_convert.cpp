@@ -110,7 +110,7 @@ Result<StatusMessage> from_lcm_status(const splatmap_lcm::status_t& m) {
   s.uptime_s = m.uptime_s;
   s.frame_index = m.frame_index;
   s.state = static_cast<TrackingState>(m.state);
-  s.quality = {m.inlier_ratio,    m.rms_geo_m,         m.rms_photo,      m.coarse_iterations,
+  s.quality = {m.inlier_ratio,    m.rms_geo_m,         m.rms_photo,       m.coarse_iterations,
                m.fine_iterations, m.fine_loss_initial, m.fine_loss_final, m.coverage};
   s.fps = m.fps;
   s.map_size = m.map_size;

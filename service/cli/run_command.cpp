@@ -90,11 +90,11 @@ SlamRunner::ResultCallback make_result_callback(const RunOptions& o, RunLog& log
     log.coarse_ms.push_back(r.timings.coarse_ms);
     log.fine_ms.push_back(r.timings.fine_ms);
     log.last_map_size = r.map_size;
-    log.frames_csv +=
-        fmt::format("{},{:.6f},{},{},{},{:.4f},{:.4f},{:.5f},{:.4f},{},{},{},{:.2f}\n", r.index,
-                    r.t_s, tracking_state_name(r.state), r.segment, r.is_keyframe ? 1 : 0,
-                    r.quality.inlier_ratio, r.quality.coverage, r.quality.rms_geo_m, r.quality.rms_photo, r.quality.coarse_iterations,
-                    r.quality.fine_iterations, r.map_size, r.timings.track_ms);
+    log.frames_csv += fmt::format(
+        "{},{:.6f},{},{},{},{:.4f},{:.4f},{:.5f},{:.4f},{},{},{},{:.2f}\n", r.index, r.t_s,
+        tracking_state_name(r.state), r.segment, r.is_keyframe ? 1 : 0, r.quality.inlier_ratio,
+        r.quality.coverage, r.quality.rms_geo_m, r.quality.rms_photo, r.quality.coarse_iterations,
+        r.quality.fine_iterations, r.map_size, r.timings.track_ms);
     if (r.is_keyframe) ++log.keyframes;
     if (r.state == TrackingState::kLost) spdlog::debug("frame {} lost", r.index);
     if (r.state == TrackingState::kRecovered) spdlog::info("frame {}: tracking recovered", r.index);

@@ -66,7 +66,7 @@ void visit_pipeline_config_fields(C& c, Visitor&& v) {
     "a relocalised pose needs this inlier ratio");
   v("tracking.recovery_min_coverage", c.tracking.recovery_min_coverage, "... and this coverage");
   v("tracking.reinit_after_s", c.tracking.reinit_after_s,
-    "lost for longer than this: a new map segment starts at the last good pose, s");
+    "lost longer than this: new map segment at the last good pose, s");
   v("tracking.recovery_max_point_distance_m", c.tracking.recovery_max_point_distance_m,
     "association distance while recovering, m");
   v("tracking.recovery_pyramid_levels", c.tracking.recovery_pyramid_levels,

@@ -65,13 +65,14 @@ void on_frame(Daemon::State& s, const FrameResult& r) {
   s.publisher->pose(bus::PoseMessage{r.index, r.t_s, r.T_w_c, r.state});
   const bool lost = r.state == TrackingState::kLost;
   if (r.state == TrackingState::kNewSegment) {
-    spdlog::warn("tracking lost for over tracking.reinit_after_s: map segment {} starts at frame "
-                 "{} from the last good pose (the previous map is kept for relocalisation)",
-                 r.segment, r.index);
+    spdlog::warn(
+        "tracking lost for over tracking.reinit_after_s: map segment {} starts at frame "
+        "{} from the last good pose (the previous map is kept for relocalisation)",
+        r.segment, r.index);
   } else if (previous && lost != (*previous == TrackingState::kLost)) {
     spdlog::info("tracking {} at frame {} (inlier ratio {:.2f}, coverage {:.2f}, segment {})",
-                 tracking_state_name(r.state), r.index, r.quality.inlier_ratio,
-                 r.quality.coverage, r.segment);
+                 tracking_state_name(r.state), r.index, r.quality.inlier_ratio, r.quality.coverage,
+                 r.segment);
   }
 }
 

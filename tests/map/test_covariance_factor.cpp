@@ -20,8 +20,9 @@ void expect_round_trip(const Eigen::Matrix3d& sigma, double tol) {
   const ScaleRotation f = factor_covariance(sigma);
   EXPECT_NEAR(f.quat.norm(), 1.0f, 1e-6f);
   const Eigen::Matrix3d back = covariance_of(f.log_scale, f.quat);
-  EXPECT_LE((back - sigma).norm(), tol * std::max(sigma.norm(), 1e-12))
-      << "sigma\n" << sigma << "\nback\n" << back;
+  EXPECT_LE((back - sigma).norm(), tol * std::max(sigma.norm(), 1e-12)) << "sigma\n"
+                                                                        << sigma << "\nback\n"
+                                                                        << back;
 }
 
 TEST(CovarianceFactor, RoundTripsRandomAnisotropicCovariances) {
@@ -40,10 +41,10 @@ TEST(CovarianceFactor, DegenerateAndNearIsotropicCases) {
   auto with = [&](double a, double b, double c) {
     return Eigen::Matrix3d(R * Eigen::Vector3d(a * a, b * b, c * c).asDiagonal() * R.transpose());
   };
-  expect_round_trip(with(0.01, 0.01, 0.01), 1e-5);           // isotropic
+  expect_round_trip(with(0.01, 0.01, 0.01), 1e-5);               // isotropic
   expect_round_trip(with(0.01, 0.01 * (1 + 1e-7), 0.01), 1e-5);  // near-isotropic
-  expect_round_trip(with(0.02, 0.02, 1e-4), 1e-5);           // flat surfel
-  expect_round_trip(with(0.05, 1e-4, 1e-4), 1e-5);           // needle
+  expect_round_trip(with(0.02, 0.02, 1e-4), 1e-5);               // flat surfel
+  expect_round_trip(with(0.05, 1e-4, 1e-4), 1e-5);               // needle
   // Rank deficient: the zero axis is clamped to kMinCovarianceStdM, all finite.
   const ScaleRotation flat = factor_covariance(with(0.02, 0.02, 0.0));
   EXPECT_TRUE(flat.log_scale.allFinite());

@@ -160,7 +160,7 @@ TEST(MappingLoss, ImageLossWeightsMasksAndSkipsInvalidDepth) {
   EXPECT_NEAR(v_color[1], -0.8f / 3.0f / 3.0f, 1e-7f);
   EXPECT_EQ(v_color[2], 0.0f);
   EXPECT_NEAR(v_depth[0], 0.3f / 3.0f, 1e-7f);
-  EXPECT_NEAR(v_alpha[0], -0.3f / 3.0f * 2.0f, 1e-7f);     // d|D - O D*|/dO = -D* sign
+  EXPECT_NEAR(v_alpha[0], -0.3f / 3.0f * 2.0f, 1e-7f);      // d|D - O D*|/dO = -D* sign
   EXPECT_EQ(v_depth[1], 0.0f);                              // invalid observed depth
   EXPECT_EQ(v_alpha[1], 0.0f);
   for (int k = 6; k < 9; ++k) EXPECT_EQ(v_color[k], 0.0f);  // masked
@@ -182,8 +182,8 @@ TEST(MappingLoss, DepthTermIsZeroAtTheObservedDepthWhateverTheOpacity) {
   r.alpha = {0.6f, 0.6f};
   r.depth = {1.2f, 1.26f};  // D / O = 2.0 (right) and 2.1 (10 cm behind)
   std::vector<float> v_color(6), v_depth(2), v_alpha(2);
-  const double loss =
-      image_loss(r, f, {}, ImageLossWeights{0.0f, 1.0f}, v_color.data(), v_depth.data(), v_alpha.data());
+  const double loss = image_loss(r, f, {}, ImageLossWeights{0.0f, 1.0f}, v_color.data(),
+                                 v_depth.data(), v_alpha.data());
   EXPECT_NEAR(loss, 0.6 * 0.1 / 2.0, 1e-6);  // only the second pixel, weighted by O
   EXPECT_EQ(v_depth[0], 0.0f);
   EXPECT_EQ(v_alpha[0], 0.0f);

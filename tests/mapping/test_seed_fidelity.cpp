@@ -75,10 +75,10 @@ TEST(SeedFidelity, SeededOnlyMapCoversItsViewAndNearbyViews) {
     const ProcessedFrame f = default_frame(t);
     const ViewFidelity v =
         measure(test::render_at(raster, mapper.map(), f, SyntheticSource::pose_at(t)), f);
-    std::printf("seeded map, %2d frames away: coverage %.4f, PSNR %.2f dB, depth error median "
-                "%.2f mm, p90 %.2f mm\n",
-                c.frames_away, v.coverage, v.psnr_db, 1e3 * v.depth_median_m,
-                1e3 * v.depth_p90_m);
+    std::printf(
+        "seeded map, %2d frames away: coverage %.4f, PSNR %.2f dB, depth error median "
+        "%.2f mm, p90 %.2f mm\n",
+        c.frames_away, v.coverage, v.psnr_db, 1e3 * v.depth_median_m, 1e3 * v.depth_p90_m);
     EXPECT_GE(v.coverage, c.min_coverage) << c.frames_away << " frames away";
     EXPECT_GE(v.psnr_db, c.min_psnr_db) << c.frames_away << " frames away";
     EXPECT_LE(v.depth_median_m, c.max_depth_median_m) << c.frames_away << " frames away";
@@ -104,10 +104,10 @@ TEST(SeedFidelity, OptimisedMapKeepsItsDepth) {
   const ProcessedFrame f = default_frame(0.1);
   const ViewFidelity v =
       measure(test::render_at(raster, mapper.map(), f, SyntheticSource::pose_at(0.1)), f);
-  std::printf("optimised map (%d iterations per keyframe), between its keyframes: coverage %.4f, "
-              "PSNR %.2f dB, depth error median %.2f mm, p90 %.2f mm\n",
-              config.max_iterations, v.coverage, v.psnr_db, 1e3 * v.depth_median_m,
-              1e3 * v.depth_p90_m);
+  std::printf(
+      "optimised map (%d iterations per keyframe), between its keyframes: coverage %.4f, "
+      "PSNR %.2f dB, depth error median %.2f mm, p90 %.2f mm\n",
+      config.max_iterations, v.coverage, v.psnr_db, 1e3 * v.depth_median_m, 1e3 * v.depth_p90_m);
   EXPECT_GE(v.coverage, 0.99);
   EXPECT_LE(v.depth_median_m, 1e-3);
   EXPECT_LE(v.depth_p90_m, 5e-3);

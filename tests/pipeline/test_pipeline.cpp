@@ -142,9 +142,10 @@ TEST(Pipeline, UnrelatedFramesForTwoSecondsStartASegmentThenTrackingReturnsToThe
       max_err_m = std::max(max_err_m, err.translation().norm());
     }
   }
-  std::printf("new segment at frame %d, back in the first map at frame %d, max error since %.2f "
-              "cm\n",
-              new_segment_at, recovered_at, 100.0 * max_err_m);
+  std::printf(
+      "new segment at frame %d, back in the first map at frame %d, max error since %.2f "
+      "cm\n",
+      new_segment_at, recovered_at, 100.0 * max_err_m);
   // reinit_after_s (1 s) after the last good frame, give or take a frame.
   EXPECT_NEAR(new_segment_at, kBefore + 30, 2);
   ASSERT_GE(recovered_at, kBefore + kAway);

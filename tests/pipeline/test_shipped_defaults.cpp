@@ -36,8 +36,7 @@ struct Bounds {
 
 /// Runs `splatmap run ARGS --out DIR` (plus --config with `yaml` if not empty) and returns
 /// summary.json; fails the test (and returns null) on a non-zero exit.
-nlohmann::json run(const std::string& name, const std::string& args,
-                   const std::string& yaml = "") {
+nlohmann::json run(const std::string& name, const std::string& args, const std::string& yaml = "") {
   const fs::path out = fs::temp_directory_path() / ("splatmap_test_defaults_" + name);
   fs::remove_all(out);
   fs::create_directories(out);
@@ -65,11 +64,12 @@ void check(const std::string& what, const nlohmann::json& s, const Bounds& b) {
   const double ate = s.at("ate").at("rmse_m").get<double>();
   const double psnr = s.at("psnr_db").is_null() ? 0.0 : s.at("psnr_db").at("all").get<double>();
   const int lost = s.at("lost_frames").get<int>();
-  std::printf("%s: ATE %.3f cm (max %.3f cm), PSNR %.2f dB, lost %d, new segments %d, "
-              "%.1f frames/s, %.1f iterations per keyframe\n",
-              what.c_str(), 100.0 * ate, 100.0 * s.at("ate").at("max_m").get<double>(), psnr,
-              lost, s.at("runner").at("new_segments").get<int>(), s.at("fps").get<double>(),
-              s.at("mapping_iterations_per_keyframe").at("mean").get<double>());
+  std::printf(
+      "%s: ATE %.3f cm (max %.3f cm), PSNR %.2f dB, lost %d, new segments %d, "
+      "%.1f frames/s, %.1f iterations per keyframe\n",
+      what.c_str(), 100.0 * ate, 100.0 * s.at("ate").at("max_m").get<double>(), psnr, lost,
+      s.at("runner").at("new_segments").get<int>(), s.at("fps").get<double>(),
+      s.at("mapping_iterations_per_keyframe").at("mean").get<double>());
   EXPECT_LE(ate, b.max_ate_m) << what;
   EXPECT_LE(lost, b.max_lost) << what;
   EXPECT_EQ(s.at("runner").at("new_segments").get<int>(), 0) << what;

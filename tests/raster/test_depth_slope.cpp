@@ -39,19 +39,28 @@ Eigen::Matrix3d factor(const Eigen::Vector3d& scale, const Eigen::Quaterniond& q
 }
 
 TEST(DepthSlope, IsTheDerivativeOfThePeakDepthAlongTheRay) {
-  const ViewParams view = test_view(SE3::exp((Vector6d() << 0.1, -0.2, 0.3, 0.2, -0.1, 0.3).finished()));
+  const ViewParams view =
+      test_view(SE3::exp((Vector6d() << 0.1, -0.2, 0.3, 0.2, -0.1, 0.3).finished()));
   const Eigen::Vector3d p_c(0.3, -0.2, 1.7);
   const Eigen::Matrix3d M = factor({0.05, 0.03, 0.002}, Eigen::Quaterniond(0.9, 0.3, -0.2, 0.25));
   const DepthSlopeT<double> s = depth_slope(view, p_c, M);
   ASSERT_TRUE(s.free_x && s.free_y);
-  const double u0 = view.fx * p_c.x() / p_c.z() + view.cx, v0 = view.fy * p_c.y() / p_c.z() + view.cy;
+  const double u0 = view.fx * p_c.x() / p_c.z() + view.cx,
+               v0 = view.fy * p_c.y() / p_c.z() + view.cy;
   EXPECT_NEAR(peak_depth(view, p_c, M, u0, v0), p_c.z(), 1e-12);
   constexpr double h = 1e-3;
-  EXPECT_NEAR(s.g.x(), (peak_depth(view, p_c, M, u0 + h, v0) - peak_depth(view, p_c, M, u0 - h, v0)) / (2 * h), 1e-8);
-  EXPECT_NEAR(s.g.y(), (peak_depth(view, p_c, M, u0, v0 + h) - peak_depth(view, p_c, M, u0, v0 - h)) / (2 * h), 1e-8);
+  EXPECT_NEAR(
+      s.g.x(),
+      (peak_depth(view, p_c, M, u0 + h, v0) - peak_depth(view, p_c, M, u0 - h, v0)) / (2 * h),
+      1e-8);
+  EXPECT_NEAR(
+      s.g.y(),
+      (peak_depth(view, p_c, M, u0, v0 + h) - peak_depth(view, p_c, M, u0, v0 - h)) / (2 * h),
+      1e-8);
   // A sphere at the optical axis faces the camera: no slope.
   const DepthSlopeT<double> sphere =
-      depth_slope(test_view(SE3()), Eigen::Vector3d(0, 0, 2), Eigen::Matrix3d(0.1 * Eigen::Matrix3d::Identity()));
+      depth_slope(test_view(SE3()), Eigen::Vector3d(0, 0, 2),
+                  Eigen::Matrix3d(0.1 * Eigen::Matrix3d::Identity()));
   EXPECT_NEAR(sphere.g.norm(), 0.0, 1e-15);
 }
 
@@ -98,7 +107,8 @@ void expect_vjp_matches_fd(SlopeCase s, bool expect_clamped) {
   // Log scales: dM/dlog s_k = s_k R e_k e_k^T.
   for (int k = 0; k < 3; ++k) {
     const double analytic = scale[k] * R.col(k).dot(v_M.col(k));
-    EXPECT_NEAR(analytic, fd([&](SlopeCase& x, double e) { x.log_s[k] += e; }), tol) << "scale " << k;
+    EXPECT_NEAR(analytic, fd([&](SlopeCase& x, double e) { x.log_s[k] += e; }), tol)
+        << "scale " << k;
   }
   // Pose, left perturbation: dL/dxi = (v_p_c, p_c x v_p_c + vee(A - A^T)).
   Vector6d v_xi;

@@ -181,10 +181,10 @@ TEST(RasterGradients, DegenerateFlatScale) {
 TEST(RasterGradients, TiltedSurfelsPerPixelDepth) {
   EdgeScene s;
   s.add_context();
-  const int tilted = s.add(26.0, 20.0, 1.4, {0.1, 0.08, 1e-3}, 0.85, {0.7, 0.2, 0.4},
-                           {0.866, 0.5, 0.0, 0.0});
-  const int grazing = s.add(40.0, 30.0, 1.9, {0.12, 0.1, 1e-3}, 0.7, {0.2, 0.6, 0.9},
-                            {0.72, 0.0, 0.69, 0.0});
+  const int tilted =
+      s.add(26.0, 20.0, 1.4, {0.1, 0.08, 1e-3}, 0.85, {0.7, 0.2, 0.4}, {0.866, 0.5, 0.0, 0.0});
+  const int grazing =
+      s.add(40.0, 30.0, 1.9, {0.12, 0.1, 1e-3}, 0.7, {0.2, 0.6, 0.9}, {0.72, 0.0, 0.69, 0.0});
   raster::RenderGradients g;
   s.check(fd_config(), 12, &g);
   expect_touches(g, {tilted, grazing});

@@ -46,7 +46,8 @@ TEST(DepthSeeding, PlacesGaussiansOnTheBackProjectedSurface) {
 }
 
 // On a slanted plane (depth grows 0.5 mm per pixel to the right) every surfel projects to an
-// isotropic image footprint of scale_factor * stride pixels: seeds tile the image whatever the slant.
+// isotropic image footprint of scale_factor * stride pixels: seeds tile the image whatever the
+// slant.
 TEST(DepthSeeding, SurfelsOnASlantedPlaneProjectToTheGridFootprint) {
   RgbdFrame f = flat_frame(2.0f);
   for (int v = 0; v < f.height(); ++v) {

@@ -1,12 +1,12 @@
 #include "tests/support/reference_renderer.hpp"
 
-#include "core/raster/projection.hpp"
-
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+
+#include "core/raster/projection.hpp"
 
 namespace splatmap::test {
 namespace {
