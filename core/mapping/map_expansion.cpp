@@ -8,6 +8,11 @@ namespace splatmap {
 namespace {
 
 constexpr uint8_t kSkip = 255;  // skip-mask value of a pixel the map already explains
+// Seeding depth smoothing: a bilateral filter on inverse depth (a plane is linear in inverse depth
+// over the image, so a symmetric kernel leaves it exact; Kinect-like noise is about constant in
+// inverse depth), 5 px wide, spatial sigma 2 px.
+constexpr int kSmoothingRadiusPx = 2;
+constexpr double kSmoothingSigmaPx = 2.0;
 
 /// True when the render explains pixel p (index y * W + x) with observed depth d_obs > 0.
 bool render_explains(const raster::RenderOutput& r, const float* rgb_obs, float d_obs, int p,
@@ -50,10 +55,52 @@ int64_t expansion_skip_mask(const raster::RenderOutput& render, const ProcessedF
   return to_seed;
 }
 
+/// Bilateral filter of inverse depth over valid pixels (holes neither take nor give a value):
+/// out(p) = 1 / (sum_q w_pq / z_q / sum_q w_pq), w_pq = exp(-|p - q|^2 / 2 s_px^2
+/// - (1/z_p - 1/z_q)^2 / 2 s_inv^2) over the (2 r + 1)^2 window.
+void smooth_depth_for_seeding(const cv::Mat& depth_m, double sigma_inv_m, cv::Mat& out) {
+  const int r = kSmoothingRadiusPx;
+  float spatial[2 * kSmoothingRadiusPx + 1][2 * kSmoothingRadiusPx + 1];
+  for (int dy = -r; dy <= r; ++dy) {
+    for (int dx = -r; dx <= r; ++dx) {
+      spatial[dy + r][dx + r] =
+          static_cast<float>(std::exp(-(dx * dx + dy * dy) / (2.0 * kSmoothingSigmaPx * kSmoothingSigmaPx)));
+    }
+  }
+  const float k_range = static_cast<float>(-0.5 / (sigma_inv_m * sigma_inv_m));
+  out.create(depth_m.size(), CV_32FC1);
+  for (int y = 0; y < depth_m.rows; ++y) {
+    const float* d = depth_m.ptr<float>(y);
+    float* o = out.ptr<float>(y);
+    for (int x = 0; x < depth_m.cols; ++x) {
+      o[x] = 0.0f;
+      if (!(d[x] > 0.0f)) continue;
+      const float inv = 1.0f / d[x];
+      float sum_w = 0.0f, sum = 0.0f;
+      for (int yy = std::max(0, y - r); yy <= std::min(depth_m.rows - 1, y + r); ++yy) {
+        const float* dn = depth_m.ptr<float>(yy);
+        for (int xx = std::max(0, x - r); xx <= std::min(depth_m.cols - 1, x + r); ++xx) {
+          if (!(dn[xx] > 0.0f)) continue;
+          const float diff = 1.0f / dn[xx] - inv;
+          const float w = spatial[yy - y + r][xx - x + r] * std::exp(k_range * diff * diff);
+          sum_w += w;
+          sum += w / dn[xx];
+        }
+      }
+      o[x] = 1.0f / (sum / sum_w);  // sum_w >= 1 (the pixel itself)
+    }
+  }
+}
+
 int64_t seed_keyframe(const Keyframe& keyframe, const DepthSeedingConfig& seeding,
-                      const cv::Mat& skip, GaussianMap& map) {
-  return seed_gaussians_from_depth(to_rgbd_frame(keyframe.frame), keyframe.T_w_c, seeding,
-                                   keyframe.id, map, skip);
+                      const cv::Mat& skip, GaussianMap& map, double smoothing_inv_m) {
+  RgbdFrame f = to_rgbd_frame(keyframe.frame);
+  if (smoothing_inv_m > 0.0) {
+    cv::Mat smoothed;
+    smooth_depth_for_seeding(f.depth_m, smoothing_inv_m, smoothed);
+    f.depth_m = smoothed;
+  }
+  return seed_gaussians_from_depth(f, keyframe.T_w_c, seeding, keyframe.id, map, skip);
 }
 
 namespace {

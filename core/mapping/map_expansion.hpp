@@ -30,11 +30,19 @@ struct ExpansionThresholds {
 int64_t expansion_skip_mask(const raster::RenderOutput& render, const ProcessedFrame& frame,
                             const ExpansionThresholds& thresholds, cv::Mat& skip);
 
+/// Edge-preserving smoothing of a depth image for seeding: a 5x5 bilateral filter on inverse depth
+/// (spatial sigma 2 px, range sigma sigma_inv_m in 1/m) over valid pixels; holes (0) stay holes
+/// and give nothing to their neighbours. A plane is linear in inverse depth across the image, so
+/// it comes out unchanged away from its border. out [H, W] CV_32FC1.
+void smooth_depth_for_seeding(const cv::Mat& depth_m, double sigma_inv_m, cv::Mat& out);
+
 /// Seeds Gaussians from the keyframe's depth at its pose where skip is 0 (empty skip = all
-/// pixels); masked pixels (weight < 0.5) never seed. Returns the number added; their
+/// pixels); masked pixels (weight < 0.5) never seed. With smoothing_inv_m > 0 the depth is first
+/// smoothed edge-preservingly (bilateral filter on inverse depth with that range sigma, 1/m), so
+/// seeds do not freeze the sensor's noise into the map. Returns the number added; their
 /// created_frame is the keyframe id.
 int64_t seed_keyframe(const Keyframe& keyframe, const DepthSeedingConfig& seeding,
-                      const cv::Mat& skip, GaussianMap& map);
+                      const cv::Mat& skip, GaussianMap& map, double smoothing_inv_m = 0.0);
 
 /// Seeds the holes that have no observed depth (sensor shadows, range limits, the border that
 /// depth registration leaves), so the map covers the whole image and renders its colour there:

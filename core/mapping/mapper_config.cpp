@@ -41,6 +41,9 @@ Status validate_expansion_and_deletion(const MapperConfig& c) {
   if (!(c.seed_thickness_ratio > 0.0 && c.seed_thickness_ratio <= 1.0)) {
     return bad("seed_thickness_ratio", "in (0, 1]", c.seed_thickness_ratio);
   }
+  if (!finite_non_negative(c.seed_smoothing_inv_m)) {
+    return bad("seed_smoothing_inv_m", "finite and >= 0", c.seed_smoothing_inv_m);
+  }
   if (!(c.seed_opacity > 0.0 && c.seed_opacity < 1.0)) {
     return bad("seed_opacity", "in (0, 1)", c.seed_opacity);
   }

@@ -95,11 +95,12 @@ void publish_status(Daemon::State& s) {
   const bus::StatusMessage m = make_status(s);
   s.publisher->status(m);
   spdlog::info(
-      "status: frame {} {} {:.1f} fps | map {} Gaussians v{} | rss {:.0f} MiB | dropped {} "
-      "frames, {} keyframes, {} messages | skipped {} | errors {} | source {}",
-      m.frame_index, tracking_state_name(m.state), m.fps, m.map_size, m.map_version, m.rss_mib,
-      m.frames_dropped, m.keyframes_dropped, m.publish_dropped, m.frames_skipped, m.errors,
-      m.source_state);
+      "status: frame {} {} {:.1f} fps (coverage {:.2f}, {} lost) | map {} Gaussians v{} | rss "
+      "{:.0f} MiB | dropped {} frames, {} keyframes, {} messages | skipped {} | errors {} | "
+      "source {}",
+      m.frame_index, tracking_state_name(m.state), m.fps, m.quality.coverage, m.lost_frames,
+      m.map_size, m.map_version, m.rss_mib, m.frames_dropped, m.keyframes_dropped,
+      m.publish_dropped, m.frames_skipped, m.errors, m.source_state);
   s.notifier.status(fmt::format("{} {:.1f} fps, map {} Gaussians, {:.0f} MiB",
                                 tracking_state_name(m.state), m.fps, m.map_size, m.rss_mib));
 }

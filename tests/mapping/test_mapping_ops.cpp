@@ -190,6 +190,39 @@ TEST(MappingLoss, DepthTermIsZeroAtTheObservedDepthWhateverTheOpacity) {
   EXPECT_GT(v_depth[1], 0.0f);
 }
 
+// Seeding's depth smoothing lowers per-pixel noise on a surface, keeps a 10 cm step at 2 m and
+// keeps holes.
+TEST(MapExpansion, SeedDepthSmoothingKeepsEdgesAndHoles) {
+  cv::Mat clean(60, 80, CV_32FC1);
+  for (int y = 0; y < 60; ++y) {
+    for (int x = 0; x < 80; ++x) clean.at<float>(y, x) = x < 40 ? 2.0f : 2.1f;
+  }
+  cv::Mat noisy = clean.clone();
+  cv::RNG rng(3);
+  for (int y = 0; y < 60; ++y) {
+    for (int x = 0; x < 80; ++x) noisy.at<float>(y, x) += static_cast<float>(rng.gaussian(0.006));
+  }
+  noisy.at<float>(30, 20) = 0.0f;
+  cv::Mat out;
+  smooth_depth_for_seeding(noisy, 0.005, out);
+  double err_in = 0, err_out = 0;
+  int n = 0;
+  for (int y = 2; y < 58; ++y) {
+    for (int x = 2; x < 78; ++x) {
+      if (x >= 37 && x <= 42) continue;  // next to the step
+      err_in += std::abs(noisy.at<float>(y, x) - clean.at<float>(y, x));
+      err_out += std::abs(out.at<float>(y, x) - clean.at<float>(y, x));
+      ++n;
+    }
+  }
+  EXPECT_LT(err_out, 0.5 * err_in) << "mean error " << err_in / n << " -> " << err_out / n;
+  EXPECT_EQ(out.at<float>(30, 20), 0.0f);
+  for (int y = 5; y < 55; y += 7) {
+    EXPECT_NEAR(out.at<float>(y, 39), 2.0f, 0.02f) << y;  // no blend across the step
+    EXPECT_NEAR(out.at<float>(y, 40), 2.1f, 0.02f) << y;
+  }
+}
+
 TEST(MapExpansion, SkipMaskSeedsHolesNewSurfacesAndWrongColours) {
   // 7 pixels: hole, surface in front, wrong colour, fine, render in front, no depth, masked.
   ProcessedFrame f;

@@ -84,7 +84,7 @@ TEST(ShippedDefaults, SyntheticScene) {
 
 TEST(ShippedDefaults, SyntheticSceneWithDepthNoise) {
   check("synthetic --depth-noise", run("noise", "--source synthetic --depth-noise"),
-        {0.037, 25.0, 0});
+        {0.0165, 27.0, 0});
 }
 
 TEST(ShippedDefaults, SyntheticSceneWithoutOptimisation) {
