@@ -151,7 +151,7 @@ void visit_pipeline_config_fields(C& c, Visitor&& v) {
     "surfel std-dev along its normal / in-plane, (0, 1]");
   v("mapping.seed_opacity", c.mapping.seed_opacity, "opacity of new Gaussians, (0, 1)");
   v("mapping.seed_smoothing_inv_m", c.mapping.seed_smoothing_inv_m,
-    "seed depth bilateral range sigma, inverse depth, 1/m; 0 = off");
+    "seed depth bilateral range sigma, 1/m (0 = off)");
   v("mapping.seed_missing_depth", c.mapping.seed_missing_depth,
     "also seed holes without observed depth (row-nearest depth)");
   v("mapping.expand_min_alpha", c.mapping.expand_min_alpha, "render opacity below this = hole");
