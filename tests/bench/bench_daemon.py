@@ -44,18 +44,23 @@ LOG_TIME = re.compile(r"^\[(\d{4}-\d\d-\d\d \d\d:\d\d:\d\d\.\d{3})\]")
 STATUS = re.compile(r"status: frame (-?\d+) .*dropped (\d+) frames")
 
 
-def daemon_yaml(frames, domain, work):
-    return f"""source:
-  spec: "synthetic"
-  pacing:
+def daemon_yaml(frames, domain, work, live=False):
+    """The benchmark daemon config: the synthetic source, both buses required (DDS on `domain`,
+    LCM into WORK/bus.lcmlog), snapshots in WORK/state. Offline (no pacing, no frame dropping,
+    async mapping) unless `live`, which keeps the daemon's live-like defaults."""
+    offline = "" if live else """  pacing:
     real_time: false
-  synthetic:
-    num_frames: {frames}
-on_source_end: exit
-runner:
+"""
+    runner = "" if live else """runner:
   async_mapping: true
   drop_frames: false
-bus:
+"""
+    return f"""source:
+  spec: "synthetic"
+{offline}  synthetic:
+    num_frames: {frames}
+on_source_end: exit
+{runner}bus:
   dds:
     enabled: true
     required: true

@@ -29,11 +29,9 @@ Figures per run:
 Standard library only.
 """
 import argparse
-import datetime
 import json
 import os
 import re
-import resource
 import shutil
 import struct
 import subprocess
@@ -42,47 +40,16 @@ import tempfile
 import time
 from pathlib import Path
 
+from bench_daemon import cpu_children, daemon_yaml, log_time  # same directory
+
 ROOT = Path(__file__).resolve().parents[2]
 TARGET_FRACTION = 0.95
 TARGET = ("daemon demo with one competing busy process: >= 95 % of the frames it does not drop "
           "are tracked")
-LOG_TIME = re.compile(r"^\[(\d{4}-\d\d-\d\d \d\d:\d\d:\d\d\.\d{3})\]")
 SEGMENT = re.compile(r"map segment \d+ starts at frame")
 LCM_SYNC = 0xEDA1DA01
 # splatmap_lcm::status_t (idl/lcm/status_t.lcm) after the 8-byte fingerprint, up to the strings
 STATUS_T = struct.Struct(">qdqb4d2i2dd2qd8q")
-
-
-def daemon_yaml(frames, domain, work):
-    return f"""source:
-  spec: "synthetic"
-  synthetic:
-    num_frames: {frames}
-on_source_end: exit
-bus:
-  dds:
-    enabled: true
-    required: true
-    domain_id: {domain}
-  lcm:
-    enabled: true
-    required: true
-    url: "file://{work / 'bus.lcmlog'}?mode=w"
-snapshots:
-  state_dir: "{work / 'state'}"
-logging:
-  sink: "console"
-"""
-
-
-def log_time(line):
-    m = LOG_TIME.match(line)
-    return datetime.datetime.strptime(m.group(1), "%Y-%m-%d %H:%M:%S.%f") if m else None
-
-
-def cpu_children():
-    r = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return r.ru_utime + r.ru_stime
 
 
 def run(cmd, log_path, timeout, env=None):
@@ -123,7 +90,7 @@ def ground_truth(a, work):
 def run_daemon(a, busy, work, gt):
     work.mkdir(parents=True, exist_ok=True)
     config = work / "splatmapd.yaml"
-    config.write_text(daemon_yaml(a.frames, 1 + os.getpid() % 200, work))
+    config.write_text(daemon_yaml(a.frames, 1 + os.getpid() % 200, work, live=True))
     env = {**os.environ,
            "CYCLONEDDS_URI": f"file://{ROOT / 'deploy' / 'cyclonedds' / 'loopback.xml'}"}
     log_path = work / "daemon.log"
