@@ -63,8 +63,8 @@ void smooth_depth_for_seeding(const cv::Mat& depth_m, double sigma_inv_m, cv::Ma
   float spatial[2 * kSmoothingRadiusPx + 1][2 * kSmoothingRadiusPx + 1];
   for (int dy = -r; dy <= r; ++dy) {
     for (int dx = -r; dx <= r; ++dx) {
-      spatial[dy + r][dx + r] =
-          static_cast<float>(std::exp(-(dx * dx + dy * dy) / (2.0 * kSmoothingSigmaPx * kSmoothingSigmaPx)));
+      spatial[dy + r][dx + r] = static_cast<float>(
+          std::exp(-(dx * dx + dy * dy) / (2.0 * kSmoothingSigmaPx * kSmoothingSigmaPx)));
     }
   }
   const float k_range = static_cast<float>(-0.5 / (sigma_inv_m * sigma_inv_m));

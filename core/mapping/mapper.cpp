@@ -196,7 +196,8 @@ int64_t Mapper::expand(const Keyframe& kf) {
   const float min_alpha = static_cast<float>(config_.expand_min_alpha);
   if (map_.empty()) {
     adam_->skip.release();  // first keyframe: seed every valid pixel
-    const int64_t added = seed_keyframe(kf, seeding, adam_->skip, map_, config_.seed_smoothing_inv_m);
+    const int64_t added =
+        seed_keyframe(kf, seeding, adam_->skip, map_, config_.seed_smoothing_inv_m);
     return added + (config_.seed_missing_depth
                         ? seed_missing_depth(kf, seeding, nullptr, min_alpha, map_)
                         : 0);

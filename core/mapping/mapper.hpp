@@ -57,8 +57,8 @@ struct MapperConfig {
                                        ///< fraction of the seeding grid spacing
                                        ///< (seed_pixel_stride px)
   bool seed_surfels = true;  ///< seeds are flat discs on the local depth surface (false: spheres)
-  double seed_thickness_ratio = 0.1;   ///< surfel std-dev along its normal / in-plane, (0, 1]
-  double seed_opacity = 0.95;          ///< opacity of new Gaussians, (0, 1)
+  double seed_thickness_ratio = 0.1;    ///< surfel std-dev along its normal / in-plane, (0, 1]
+  double seed_opacity = 0.95;           ///< opacity of new Gaussians, (0, 1)
   double seed_smoothing_inv_m = 0.005;  ///< seed depth bilateral range sigma, 1/m (0 = off)
   bool seed_missing_depth = true;      ///< also seed holes without observed depth (row-nearest depth)
   double expand_min_alpha = 0.5;       ///< render opacity below this = hole

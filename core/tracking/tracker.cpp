@@ -20,6 +20,16 @@ constexpr double kMaxVelocityExtrapolation = 3.0;
 /// Translation plus a rotation term (1 rad ~ kRotationDistanceM metres) for nearest keyframes.
 constexpr double kRotationDistanceM = 0.5;
 
+/// The coarse stage's part of the tracking quality.
+void set_coarse_quality(const CoarseResult& r, int iterations, TrackingQuality& q) {
+  q.inlier_ratio = r.inlier_ratio;
+  q.coverage = r.coverage;
+  q.overlap = r.overlap;
+  q.rms_geo_m = r.rms_geo_m;
+  q.rms_photo = r.rms_photo;
+  q.coarse_iterations = iterations;
+}
+
 double pose_distance(const SE3& a, const SE3& b) {
   const SE3 d = a.inverse() * b;
   return d.translation().norm() + kRotationDistanceM * d.angle();
@@ -172,12 +182,7 @@ TrackingResult Tracker::track(const ProcessedFrame& frame, const GaussianMap& ma
   const auto t1 = Clock::now();
   const CoarseResult coarse = coarse_.track(frame, model_, prediction);
   out.coarse_ms = ms_since(t1);
-  out.quality.inlier_ratio = coarse.inlier_ratio;
-  out.quality.coverage = coarse.coverage;
-  out.quality.overlap = coarse.overlap;
-  out.quality.rms_geo_m = coarse.rms_geo_m;
-  out.quality.rms_photo = coarse.rms_photo;
-  out.quality.coarse_iterations = coarse.iterations;
+  set_coarse_quality(coarse, coarse.iterations, out.quality);
   if (!quality_ok(coarse, prediction)) {
     lost_ = true;
     recovery_cursor_ = 0;
@@ -228,12 +233,7 @@ bool Tracker::relocalise(const ProcessedFrame& frame, const GaussianMap& map,
     const CoarseResult r = coarse_.track(frame, model_, rough.T_w_c);
     if (!quality_ok(r, rough.T_w_c, true)) continue;
     out.T_w_c = r.T_w_c;
-    out.quality.inlier_ratio = r.inlier_ratio;
-    out.quality.coverage = r.coverage;
-    out.quality.overlap = r.overlap;
-    out.quality.rms_geo_m = r.rms_geo_m;
-    out.quality.rms_photo = r.rms_photo;
-    out.quality.coarse_iterations = rough.iterations + r.iterations;
+    set_coarse_quality(r, rough.iterations + r.iterations, out.quality);
     return true;
   }
   return false;
