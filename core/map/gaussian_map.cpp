@@ -96,6 +96,27 @@ GaussianParams GaussianMap::get(size_t i) const {
   return p;
 }
 
+void GaussianMap::append(const GaussianMap& other) {
+  SPLATMAP_CHECK(other.sh_degree_ == sh_degree_, "append: SH degree differs");
+  const auto cat = [](auto& dst, const auto& src) { dst.insert(dst.end(), src.begin(), src.end()); };
+  cat(means_, other.means_);
+  cat(log_scales_, other.log_scales_);
+  cat(quats_, other.quats_);
+  cat(opacity_logits_, other.opacity_logits_);
+  cat(sh_dc_, other.sh_dc_);
+  cat(sh_rest_, other.sh_rest_);
+  cat(stats_.times_seen, other.stats_.times_seen);
+  cat(stats_.contribution_sum, other.stats_.contribution_sum);
+  cat(stats_.max_radius_px, other.stats_.max_radius_px);
+  cat(stats_.created_frame, other.stats_.created_frame);
+  cat(stats_.depth_guessed, other.stats_.depth_guessed);
+}
+
+size_t GaussianMap::bytes_per_gaussian() const {
+  return sizeof(float) * (3 + 3 + 4 + 1 + 3 + sh_rest_stride()) + sizeof(uint32_t) +
+         2 * sizeof(float) + sizeof(int64_t) + sizeof(uint8_t);
+}
+
 std::vector<int32_t> GaussianMap::compact(const std::vector<uint8_t>& keep) {
   SPLATMAP_CHECK(keep.size() == size(), "compact: keep mask size != map size");
   std::vector<int32_t> remap(keep.size(), -1);

@@ -93,6 +93,10 @@ class GaussianMap {
   /// Appends one Gaussian with zero statistics; p.sh_rest must hold sh_rest_stride() values.
   void push_back(const GaussianParams& p);
   GaussianParams get(size_t i) const;
+  /// Appends every Gaussian of `other` (same SH degree, checked), statistics included.
+  void append(const GaussianMap& other);
+  /// Bytes one Gaussian takes in this map's arrays (parameters and statistics).
+  size_t bytes_per_gaussian() const;
 
   /// Keeps the Gaussians with keep[i] != 0 (order preserved) in every array, statistics
   /// included. Returns the old -> new index remap (-1 for removed) for apply_remap().

@@ -47,6 +47,41 @@ void GaussianAdam::apply_remap(const std::vector<int32_t>& remap) {
   splatmap::apply_remap(remap, 1, steps_);
 }
 
+void GaussianAdam::apply_edit(const MapEdit& edit) {
+  SPLATMAP_CHECK(edit.keep.size() == size(), "GaussianAdam::apply_edit: edit size != state size");
+  const size_t groups = edit.added.size();
+  std::array<std::vector<float>, kGroups> m_new, v_new;
+  std::vector<uint32_t> steps_new(groups, 0);
+  for (int g = 0; g < kGroups; ++g) {
+    m_new[g].assign(kStride[g] * groups, 0.0f);
+    v_new[g].assign(kStride[g] * groups, 0.0f);
+  }
+  for (size_t a = 0; a < groups; ++a) {
+    for (uint32_t e = edit.group_offsets[a]; e < edit.group_offsets[a + 1]; ++e) {
+      const size_t i = edit.group_members[e];
+      const float w = edit.group_weights[e];
+      for (int g = 0; g < kGroups; ++g) {
+        for (size_t k = 0; k < kStride[g]; ++k) {
+          m_new[g][kStride[g] * a + k] += w * m_[g][kStride[g] * i + k];
+          v_new[g][kStride[g] * a + k] += w * v_[g][kStride[g] * i + k];
+        }
+      }
+      steps_new[a] = std::max(steps_new[a], steps_[i]);
+    }
+  }
+  std::vector<int32_t> remap(edit.keep.size(), -1);
+  int32_t next = 0;
+  for (size_t i = 0; i < edit.keep.size(); ++i) {
+    if (edit.keep[i] != 0) remap[i] = next++;
+  }
+  apply_remap(remap);
+  for (int g = 0; g < kGroups; ++g) {
+    m_[g].insert(m_[g].end(), m_new[g].begin(), m_new[g].end());
+    v_[g].insert(v_[g].end(), v_new[g].begin(), v_new[g].end());
+  }
+  steps_.insert(steps_.end(), steps_new.begin(), steps_new.end());
+}
+
 void GaussianAdam::ensure_bias_table(uint32_t max_step) {
   if (inv_bc1_.size() > max_step) return;
   const size_t old = inv_bc1_.size();

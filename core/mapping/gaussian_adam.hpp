@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "core/map/gaussian_map.hpp"
+#include "core/map/map_edit.hpp"
 #include "core/raster/rasterizer.hpp"
 
 namespace splatmap {
@@ -30,12 +31,19 @@ struct AdamRates {
 
 class GaussianAdam {
  public:
+  /// State bytes per Gaussian: two moments of 3 + 3 + 4 + 1 + 3 floats and a step count.
+  static constexpr size_t kBytesPerGaussian = 2 * 14 * sizeof(float) + sizeof(uint32_t);
+
   /// Number of Gaussians the state covers.
   size_t size() const { return steps_.size(); }
   /// Grows (zero moments, zero step counts) or truncates the state to n Gaussians.
   void resize(size_t n);
   /// Applies an old -> new remap from GaussianMap::compact() (size() must equal remap.size()).
   void apply_remap(const std::vector<int32_t>& remap);
+  /// Follows a MapEdit (size() must equal edit.keep.size()): kept Gaussians keep their state
+  /// bit for bit, in their new places; each added Gaussian gets the weighted mean of its
+  /// members' moments and the largest of their step counts (no reset, so no first-step jump).
+  void apply_edit(const MapEdit& edit);
   /// Step count of Gaussian i (for tests and diagnostics).
   uint32_t steps(size_t i) const { return steps_[i]; }
 

@@ -49,13 +49,18 @@ struct Mapper::Optimizer {
   double forward_ms = 0.0;         // last full forward render time (expansion)
 };
 
-Mapper::Mapper(const MapperConfig& config, const raster::RasterConfig& raster)
+Mapper::Mapper(const MapperConfig& config, const raster::RasterConfig& raster,
+               const MapBudgetConfig& budget, const CompactionConfig& compaction)
     : config_(config),
+      budget_(budget),
+      compaction_(compaction),
       num_threads_(raster.num_threads),
       raster_(std::make_unique<raster::Rasterizer>(raster)),
       adam_(std::make_unique<Optimizer>()),
       rng_(config.seed) {
   SPLATMAP_CHECK(!config.validate().has_value(), "MapperConfig does not validate");
+  SPLATMAP_CHECK(!budget.validate().has_value(), "MapBudgetConfig does not validate");
+  SPLATMAP_CHECK(!compaction.validate().has_value(), "CompactionConfig does not validate");
 }
 
 Mapper::~Mapper() = default;
@@ -73,15 +78,33 @@ MappingResult Mapper::add_keyframe(Keyframe keyframe, const std::function<void()
   const Keyframe& kf = window_.back();
 
   MappingResult result;
+  enforce_budget_before_expansion(kf, result);
   result.added = expand(kf);
+  const int64_t cap = gaussian_cap();
+  result.cap = cap;
+  if (cap > 0 && static_cast<int64_t>(map_.size()) > cap) {  // throttle: the newest go
+    result.throttled = static_cast<int64_t>(map_.size()) - cap;
+    result.added -= result.throttled;
+    std::vector<uint8_t>& keep = adam_->keep;
+    keep.assign(map_.size(), 1);
+    std::fill(keep.begin() + cap, keep.end(), 0);
+    compact(keep);
+  }
+  result.peak_size = static_cast<int64_t>(map_.size());
   if (on_expanded) on_expanded();
   adam_->pixel_phase = 0;  // the first iteration and the final evaluation see the same pixels
   result.iterations = iterate(config_.max_iterations, config_.budget_ms, ms_since(t0),
                               adam_->forward_ms, true, &result.loss_first);
   adam_->pixel_phase = 0;
-  result.loss_last = optimise_step(kf, false);
+  result.loss_last = optimise_step(kf, StepMode::kStats);
   result.removed = prune();
   result.map_size = static_cast<int64_t>(map_.size());
+  result.memory = memory();
+  if (!map_.empty()) {  // the largest rasterizer bytes per Gaussian seen (gaussian_cap())
+    raster_bytes_per_gaussian_ =
+        std::max(raster_bytes_per_gaussian_, static_cast<double>(result.memory.rasterizers) /
+                                                 static_cast<double>(map_.size()));
+  }
   result.time_ms = ms_since(t0);
   return result;
 }
@@ -97,6 +120,75 @@ void Mapper::compact(const std::vector<uint8_t>& keep) {
   adam_->adam.resize(map_.size());  // Gaussians not optimised yet get fresh state
   const std::vector<int32_t> remap = map_.compact(keep);
   adam_->adam.apply_remap(remap);
+}
+
+void Mapper::apply_edit(const MapEdit& edit) {
+  SPLATMAP_CHECK(adam_->adam.size() <= map_.size(), "Mapper::apply_edit: optimiser ahead of map");
+  adam_->adam.resize(map_.size());
+  apply_map_edit(edit, map_);
+  adam_->adam.apply_edit(edit);
+}
+
+CompactionRun Mapper::compact_to(size_t target) {
+  CompactionRun run;
+  const Keyframe* probe = window_.size() >= 2   ? &window_[window_.size() - 2]
+                          : !window_.empty() ? &window_.back()
+                                             : nullptr;
+  if (probe != nullptr) run.loss_before = optimise_step(*probe, StepMode::kEvaluate);
+  const Clock::time_point t0 = Clock::now();
+  const MapEdit edit = plan_compaction(map_, target, compaction_, num_threads_, &run.report);
+  apply_edit(edit);
+  run.time_ms = ms_since(t0);
+  if (probe != nullptr) run.loss_after = optimise_step(*probe, StepMode::kEvaluate);
+  return run;
+}
+
+void Mapper::enforce_budget_before_expansion(const Keyframe& kf, MappingResult& result) {
+  const int64_t cap = gaussian_cap();
+  if (cap <= 0 || compaction_.method == CompactionMethod::kNone || map_.empty()) return;
+  const int64_t s = config_.seed_pixel_stride;
+  const int64_t max_new = ((kf.frame.width() + s - 1) / s) * ((kf.frame.height() + s - 1) / s);
+  const int64_t n = static_cast<int64_t>(map_.size());
+  if (n < budget_.high_water * static_cast<double>(cap) && n + max_new <= cap) return;
+  const double low = budget_.low_water * static_cast<double>(cap);
+  // Room for this keyframe's expansion below the cap, and at least down to the low-water mark.
+  const int64_t target = std::min<int64_t>(static_cast<int64_t>(low), std::max<int64_t>(0, cap - max_new));
+  result.compaction = compact_to(static_cast<size_t>(std::max<int64_t>(target, 1)));
+}
+
+int64_t Mapper::gaussian_cap() const {
+  int64_t cap = budget_.max_gaussians;
+  if (budget_.max_bytes > 0) {
+    const MapMemory m = memory();
+    const size_t n = std::max<size_t>(map_.size(), 1);
+    // Per Gaussian: the map copies and the optimiser exactly, the rasterizers at the most
+    // measured so far (workspaces keep their capacity, and views differ in tile entries).
+    const double raster = std::max(raster_bytes_per_gaussian_,
+                                   static_cast<double>(m.rasterizers) / static_cast<double>(n));
+    const double per_gaussian =
+        static_cast<double>(kMapCopies * map_.bytes_per_gaussian() + GaussianAdam::kBytesPerGaussian) +
+        raster;
+    // The window gains the new keyframe's images before the next expansion.
+    const int64_t keyframes = m.keyframes + (window_.empty() ? 0 : m.keyframes / static_cast<int64_t>(window_.size()));
+    const int64_t by_bytes = static_cast<int64_t>(
+        static_cast<double>(budget_.max_bytes - keyframes) / per_gaussian);
+    cap = cap > 0 ? std::min(cap, by_bytes) : by_bytes;
+    cap = std::max<int64_t>(cap, 1);
+  }
+  return cap;
+}
+
+MapMemory Mapper::memory() const {
+  MapMemory m;
+  m.map_copies = static_cast<int64_t>(kMapCopies * map_.size() * map_.bytes_per_gaussian());
+  m.optimizer = static_cast<int64_t>(adam_->adam.size() * GaussianAdam::kBytesPerGaussian);
+  m.rasterizers = static_cast<int64_t>(2 * raster_->workspace_bytes());
+  for (const Keyframe& kf : window_) {
+    for (const cv::Mat* mat : {&kf.frame.rgb, &kf.frame.gray, &kf.frame.depth_m, &kf.frame.weight}) {
+      m.keyframes += static_cast<int64_t>(mat->total() * mat->elemSize());
+    }
+  }
+  return m;
 }
 
 void Mapper::restore(GaussianMap map) {
@@ -118,7 +210,7 @@ int Mapper::iterate(int iterations, double budget_ms, double elapsed_ms, double 
       if (now_ms + estimate_ms + reserve_ms > budget_ms) break;
     }
     const Clock::time_point ti = Clock::now();
-    const double loss = optimise_step(pick_keyframe(done, newest_first), true);
+    const double loss = optimise_step(pick_keyframe(done, newest_first), StepMode::kApply);
     spent_ms += ms_since(ti);
     if (done == 0 && first_loss != nullptr) *first_loss = loss;
   }
@@ -137,7 +229,7 @@ const Keyframe& Mapper::pick_keyframe(int iteration, bool newest_first) {
   return window_[any(rng_)];
 }
 
-double Mapper::optimise_step(const Keyframe& kf, bool apply) {
+double Mapper::optimise_step(const Keyframe& kf, StepMode mode) {
   Optimizer& opt = *adam_;
   const int w = kf.frame.width();
   const int h = kf.frame.height();
@@ -156,8 +248,8 @@ double Mapper::optimise_step(const Keyframe& kf, bool apply) {
                                  static_cast<float>(config_.depth_weight)};
   const double image = image_loss(render, kf.frame, subset.pixel_ids, weights, opt.v_color.data(),
                                   opt.v_depth.data(), opt.v_alpha.data());
-  if (!apply) {
-    update_stats(render);
+  if (mode != StepMode::kApply) {
+    if (mode == StepMode::kStats) update_stats(render);
     return image + isotropy_loss(map_, render.visible, config_.isotropy_weight, nullptr);
   }
   opt.active.assign(render.visible.begin(), render.visible.end());

@@ -16,20 +16,26 @@
 // multiply every loss term and masked pixels never seed Gaussians. Map statistics (times_seen,
 // contribution_sum, max_radius_px) are updated once per keyframe, from the render that measures
 // loss_last (the optimisation pixel subset when pixel_stride > 1).
-// Compaction hook: compact(keep) removes Gaussians and remaps the optimiser state with them;
-// later stages (MASC merging) call it with their own keep mask.
+// Memory cap (map_budget.hpp): before expansion, when the map is at map_budget.high_water of its
+// cap or the keyframe's expansion could take it past the cap, compaction (compaction.hpp,
+// default MASC) brings it to low_water; Gaussians expansion would add beyond the cap are
+// dropped (throttled, counted). The edit reaches tracking with the next publication. The loss
+// of the previous keyframe is measured right before and after each compaction.
 
 #include <atomic>
 #include <cstdint>
 #include <deque>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <random>
 #include <vector>
 
 #include "core/common/status.hpp"
+#include "core/compaction/compaction.hpp"
 #include "core/map/gaussian_map.hpp"
 #include "core/mapping/keyframe.hpp"
+#include "core/mapping/map_budget.hpp"
 #include "core/raster/rasterizer.hpp"
 
 namespace splatmap {
@@ -76,6 +82,14 @@ struct MapperConfig {
   Status validate() const;
 };
 
+/// One compaction run.
+struct CompactionRun {
+  CompactionReport report;
+  double time_ms = 0.0;      ///< planning and applying the edit
+  double loss_before = 0.0;  ///< mapping loss of the previous keyframe right before
+  double loss_after = 0.0;   ///< ... and right after
+};
+
 struct MappingResult {
   int iterations = 0;
   double loss_first = 0.0;  ///< loss of the first iteration (on the new keyframe)
@@ -83,13 +97,20 @@ struct MappingResult {
   int64_t added = 0;        ///< Gaussians added by expansion
   int64_t removed = 0;      ///< Gaussians deleted
   int64_t map_size = 0;     ///< Gaussians after this keyframe
+  int64_t peak_size = 0;    ///< most Gaussians the map held during this keyframe
+  int64_t cap = 0;          ///< the cap in Gaussians in force (0 = none)
+  int64_t throttled = 0;    ///< Gaussians expansion did not add because of the cap
+  std::optional<CompactionRun> compaction;  ///< set when compaction ran
+  MapMemory memory;         ///< bytes that grow with the map, after this keyframe
   double time_ms = 0.0;     ///< wall time of this call
 };
 
 class Mapper {
  public:
   /// `raster` is used for every render; its thread count is the mapping thread count.
-  Mapper(const MapperConfig& config, const raster::RasterConfig& raster);  // configs validate
+  /// Configs must validate (checked).
+  Mapper(const MapperConfig& config, const raster::RasterConfig& raster,
+         const MapBudgetConfig& budget = {}, const CompactionConfig& compaction = {});
   ~Mapper();
 
   /// Steps 1-4 above for a new keyframe. Returns what was done. `on_expanded`, if set, is
@@ -104,8 +125,17 @@ class Mapper {
   /// The flag must outlive the mapper; null = never interrupted.
   void set_interrupt_flag(const std::atomic<bool>* flag) { interrupt_ = flag; }
 
-  /// Compaction hook: keeps Gaussians with keep[i] != 0, remapping the optimiser state.
+  /// Keeps Gaussians with keep[i] != 0, remapping the optimiser state.
   void compact(const std::vector<uint8_t>& keep);  // keep: [N]
+  /// Applies a general edit (map_edit.hpp); the optimiser state follows (GaussianAdam).
+  void apply_edit(const MapEdit& edit);
+  /// Compacts the map to at most `target` Gaussians now with the configured method.
+  CompactionRun compact_to(size_t target);
+
+  /// The cap in Gaussians now (map_budget.hpp; 0 = none).
+  int64_t gaussian_cap() const;
+  /// Bytes that grow with the map now (map_budget.hpp).
+  MapMemory memory() const;
 
   /// Starts over from a saved map (e.g. a snapshot): empty window, fresh optimiser state.
   void restore(GaussianMap map);
@@ -117,7 +147,11 @@ class Mapper {
   struct Optimizer;  // Adam state, one moment pair per parameter array, and per-step buffers
   /// Renders `kf` (optimisation pixel subset) and returns its loss; with `apply`, also one
   /// backward pass and Adam step; without, updates the map statistics from the render.
-  double optimise_step(const Keyframe& kf, bool apply);
+  /// kEvaluate only measures the loss (no statistics, no step).
+  enum class StepMode { kApply, kStats, kEvaluate };
+  double optimise_step(const Keyframe& kf, StepMode mode);
+  /// Budget checks before expanding for `kf` (compaction); fills result.compaction.
+  void enforce_budget_before_expansion(const Keyframe& kf, MappingResult& result);
   int64_t expand(const Keyframe& kf);
   int64_t prune();
   /// Runs up to `iterations` steps within `budget_ms` (<= 0: no limit), keeping `reserve_ms`
@@ -130,11 +164,14 @@ class Mapper {
   void update_stats(const raster::RenderOutput& render);
 
   MapperConfig config_;
+  MapBudgetConfig budget_;
+  CompactionConfig compaction_;
   int num_threads_ = 1;  // from the RasterConfig
   GaussianMap map_;
   std::unique_ptr<raster::Rasterizer> raster_;
   std::unique_ptr<Optimizer> adam_;
   std::deque<Keyframe> window_;
+  double raster_bytes_per_gaussian_ = 0.0;  // largest measured (gaussian_cap())
   std::mt19937 rng_;
   const std::atomic<bool>* interrupt_ = nullptr;
 };

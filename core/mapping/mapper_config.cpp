@@ -2,6 +2,7 @@
 #include <cmath>
 #include <string>
 
+#include "core/mapping/map_budget.hpp"
 #include "core/mapping/mapper.hpp"
 
 namespace splatmap {
@@ -72,6 +73,20 @@ Status validate_expansion_and_deletion(const MapperConfig& c) {
 }
 
 }  // namespace
+
+Status MapBudgetConfig::validate() const {
+  const auto field = [](const std::string& f, const std::string& bound, double value) {
+    return Error{ErrorCode::kInvalidArgument,
+                 "map_budget." + f + " must be " + bound + ", got " + std::to_string(value)};
+  };
+  if (max_gaussians < 0) return field("max_gaussians", ">= 0", static_cast<double>(max_gaussians));
+  if (max_bytes < 0) return field("max_bytes", ">= 0", static_cast<double>(max_bytes));
+  if (!(high_water > 0.0 && high_water <= 1.0)) return field("high_water", "in (0, 1]", high_water);
+  if (!(low_water > 0.0 && low_water < high_water)) {
+    return field("low_water", "in (0, map_budget.high_water)", low_water);
+  }
+  return std::nullopt;
+}
 
 Status MapperConfig::validate() const {
   if (Status s = validate_optimisation(*this)) return s;

@@ -22,6 +22,8 @@ Status PipelineConfig::validate() const {
   if (auto e = tracking.validate()) return e;
   if (auto e = keyframes.validate()) return e;
   if (auto e = mapping.validate()) return e;
+  if (auto e = map_budget.validate()) return e;
+  if (auto e = compaction.validate()) return e;
   if (auto e = raster.validate()) return e;
   auto bad = [](const std::string& m) { return Error{ErrorCode::kInvalidArgument, m}; };
   if (tracking_threads < 1) {
@@ -37,7 +39,8 @@ SlamPipeline::SlamPipeline(const PipelineConfig& config)
     : config_(config),
       tracker_(config.tracking, with_threads(config.raster, config.tracking_threads)),
       selector_(config.keyframes),
-      mapper_(config.mapping, with_threads(config.raster, config.mapping_threads)) {
+      mapper_(config.mapping, with_threads(config.raster, config.mapping_threads),
+              config.map_budget, config.compaction) {
   SPLATMAP_CHECK(!config.validate(), "SlamPipeline: invalid config");
   mapper_.set_interrupt_flag(&keyframe_waiting_);
 }

@@ -40,6 +40,8 @@ struct PipelineConfig {
   TrackerConfig tracking;
   KeyframeConfig keyframes;
   MapperConfig mapping;
+  MapBudgetConfig map_budget;
+  CompactionConfig compaction;
   raster::RasterConfig raster;  ///< rasterizer settings (its num_threads is not used)
   int tracking_threads = 1;     ///< rasterizer threads of the tracking side (>= 1)
   int mapping_threads = 1;      ///< rasterizer threads of the mapping side (>= 1)

@@ -131,6 +131,10 @@ class Rasterizer {
   void backward(const RenderGradInput& grad_in, RenderGradients& grads, bool want_gaussians = true,
                 bool want_pose = true);
 
+  /// Bytes held by this rasterizer's buffers (capacity of every workspace array): most grow
+  /// with the map (per Gaussian and per tile entry), the rest with the image.
+  size_t workspace_bytes() const;
+
  private:
   struct Workspace;
   RasterConfig config_;

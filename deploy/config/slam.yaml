@@ -82,6 +82,29 @@ mapping:
   prune_free_space_votes: 2            # ... in at least this many window keyframes (>= 1)
   seed: 7                              # random keyframe choice (deterministic)
 
+map_budget:
+  max_gaussians: 150000                # cap on the map's Gaussians; 0 = none
+  max_bytes: 0                         # cap on the bytes that grow with the map; 0 = none
+  high_water: 0.9                      # compaction starts at this fraction of the cap, (0, 1]
+  low_water: 0.7                       # ... and compacts down to this fraction, (0, high_water)
+
+compaction:
+  method: masc                         # masc, random, opacity, kmeans or none
+  merge_covariance: moments            # moments or barycenter
+  knn: 10                              # neighbours per Gaussian in the topology graph (k_nn)
+  landmark_fraction: 0.02              # Nystrom landmarks as a fraction of the map (m / N)
+  max_landmarks: 512                   # ... at most this many (>= 2)
+  anchor_neighbors: 4                  # landmarks each Gaussian connects to (>= 1)
+  embedding_dims: 8                    # spectral coordinates (1 .. 16)
+  sigma_geo: 3.0                       # SKL bandwidth sigma_geo (MASC Eq. 5)
+  sigma_app: 0.1                       # colour bandwidth sigma_app, RGB 0..1 (MASC Eq. 5)
+  spectral_weight: 1.0                 # weight of the spectral distance in the merge cost
+  max_merge_exponent: 8.0              # pairs with a larger Eq. 5 exponent never merge
+  max_group_size: 8                    # Gaussians merged into one at most (>= 2)
+  kmeans_iterations: 4                 # Lloyd iterations of the kmeans baseline (>= 1)
+  max_opacity: 0.99                    # merged opacity is clamped to this, (0, 1)
+  seed: 11                             # random choices (deterministic)
+
 raster:
   near_m: 0.01                         # Gaussians with camera z below this are culled, metres
   low_pass_px2: 0.3                    # EWA low-pass: added to the 2D covariance diagonal, px^2

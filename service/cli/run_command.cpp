@@ -54,7 +54,59 @@ struct RunLog {
       "coarse_iterations,fine_iterations,map_size,track_ms\n";
   int64_t last_map_size = 0;
   int64_t keyframes = 0;
+  // Mapping side (under map_log_mutex).
+  int64_t peak_gaussians = 0, peak_bytes = 0, cap_gaussians = 0, throttled = 0;
+  MapMemory peak_memory;
+  std::vector<double> compaction_ms, compaction_loss_ratio;
+  int64_t compaction_removed = 0, compaction_merged_groups = 0, compaction_merged_members = 0;
 };
+
+/// summary.json's "map" and "compaction" (memory cap, map_budget.hpp).
+void add_budget_json(const PipelineConfig& config, const RunLog& log, const GaussianMap& map,
+                     nlohmann::json& summary) {
+  summary["map"] = {{"peak_gaussians", log.peak_gaussians},
+                    {"final_gaussians", map.size()},
+                    {"peak_bytes", log.peak_bytes},
+                    {"cap_gaussians", log.cap_gaussians},
+                    {"cap_bytes", config.map_budget.max_bytes},
+                    {"throttled", log.throttled},
+                    {"peak_memory_bytes",
+                     {{"map_copies", log.peak_memory.map_copies},
+                      {"optimizer", log.peak_memory.optimizer},
+                      {"rasterizers", log.peak_memory.rasterizers},
+                      {"keyframes", log.peak_memory.keyframes}}}};
+  summary["compaction"] = {{"method", compaction_method_name(config.compaction.method)},
+                           {"runs", log.compaction_ms.size()},
+                           {"ms", timing_json(log.compaction_ms)},
+                           {"removed", log.compaction_removed},
+                           {"merged_groups", log.compaction_merged_groups},
+                           {"merged_members", log.compaction_merged_members},
+                           {"loss_after_over_before", timing_json(log.compaction_loss_ratio)}};
+}
+
+/// Folds one keyframe's mapping result into the log (mapping thread, under the caller's lock).
+void log_mapping(const MappingResult& m, RunLog& log) {
+  log.map_ms.push_back(m.time_ms);
+  log.map_iterations.push_back(m.iterations);
+  log.peak_gaussians = std::max(log.peak_gaussians, m.peak_size);
+  if (m.memory.total() > log.peak_bytes) {
+    log.peak_bytes = m.memory.total();
+    log.peak_memory = m.memory;
+  }
+  log.cap_gaussians = m.cap;
+  log.throttled += m.throttled;
+  if (m.compaction) {
+    const CompactionRun& c = *m.compaction;
+    log.compaction_ms.push_back(c.time_ms);
+    if (c.loss_before > 0.0) log.compaction_loss_ratio.push_back(c.loss_after / c.loss_before);
+    log.compaction_removed += c.report.removed;
+    log.compaction_merged_groups += c.report.merged_groups;
+    log.compaction_merged_members += c.report.merged_members;
+    spdlog::debug("compaction: {} -> {} Gaussians in {:.0f} ms ({} merged into {}, {} removed)",
+                  c.report.input, c.report.output, c.time_ms, c.report.merged_members,
+                  c.report.merged_groups, c.report.removed);
+  }
+}
 
 nlohmann::json stats_json(const RunnerStats& s) {
   return {{"frames_read", s.frames_read},
@@ -204,8 +256,7 @@ int run_slam(const RunOptions& o) {
   std::mutex map_log_mutex;
   auto on_mapped = [&](const MappingResult& m) {
     const std::lock_guard<std::mutex> lock(map_log_mutex);
-    log.map_ms.push_back(m.time_ms);
-    log.map_iterations.push_back(m.iterations);
+    log_mapping(m, log);
   };
   auto on_skip = [](int64_t n, const Error& e) {
     spdlog::warn("frame {} skipped: {}", n, e.to_string());
@@ -226,8 +277,9 @@ int run_slam(const RunOptions& o) {
   const GaussianMap empty_map;
   const GaussianMap& final_map = map ? *map : empty_map;
   const nlohmann::json quality = render_quality_json(final_map, log.samples, config->raster);
-  const nlohmann::json summary = make_summary(o, src.info().name, stats, log, final_map,
-                                              pipeline.last_frame(), refine_s, quality);
+  nlohmann::json summary = make_summary(o, src.info().name, stats, log, final_map,
+                                        pipeline.last_frame(), refine_s, quality);
+  add_budget_json(*config, log, final_map, summary);
   const double fps = summary["fps"].get<double>();
   if (auto e = write_outputs(o, log, final_map, summary)) {
     spdlog::error("{}", e->to_string());
@@ -235,9 +287,10 @@ int run_slam(const RunOptions& o) {
   }
   const auto& ate = summary["ate"];
   spdlog::info(
-      "{} frames in {:.1f} s ({:.1f} frames/s), {} keyframes, {} lost; map {} Gaussians; "
-      "ATE RMSE {}; PSNR {} dB",
+      "{} frames in {:.1f} s ({:.1f} frames/s), {} keyframes, {} lost; map {} Gaussians (peak "
+      "{}, {} compactions); ATE RMSE {}; PSNR {} dB",
       stats.frames_tracked, stats.wall_s, fps, stats.keyframes, stats.lost_frames, final_map.size(),
+      log.peak_gaussians, log.compaction_ms.size(),
       ate.is_null() ? "n/a" : fmt::format("{:.2f} cm", ate["rmse_m"].get<double>() * 100),
       quality["psnr_db"]["all"].is_null()
           ? "n/a"

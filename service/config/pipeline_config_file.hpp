@@ -26,6 +26,23 @@
 
 namespace splatmap {
 
+/// The YAML spellings of the compaction enums (found by the loader through config_enum_names).
+inline constexpr std::array<std::pair<CompactionMethod, std::string_view>, 5> kCompactionMethodNames =
+    {{
+        {CompactionMethod::kMasc, "masc"},
+        {CompactionMethod::kRandom, "random"},
+        {CompactionMethod::kOpacity, "opacity"},
+        {CompactionMethod::kKmeans, "kmeans"},
+        {CompactionMethod::kNone, "none"},
+    }};
+constexpr const auto& config_enum_names(CompactionMethod) { return kCompactionMethodNames; }
+inline constexpr std::array<std::pair<MergeCovariance, std::string_view>, 2> kMergeCovarianceNames =
+    {{
+        {MergeCovariance::kMomentMatch, "moments"},
+        {MergeCovariance::kBarycenter, "barycenter"},
+    }};
+constexpr const auto& config_enum_names(MergeCovariance) { return kMergeCovarianceNames; }
+
 /// Fields of the structs that the file does not hold, each with the reason.
 inline constexpr std::array<UnlistedConfigField, 1> kUnlistedConfigFields = {{
     {"raster.num_threads", "set per side from tracking_threads and mapping_threads"},
@@ -33,7 +50,7 @@ inline constexpr std::array<UnlistedConfigField, 1> kUnlistedConfigFields = {{
 
 /// Calls v(dotted_name, field, doc) for every field of `c`, grouped by section (the order of
 /// the printed file). `doc` is the field's `///` comment in its struct. C is PipelineConfig or
-/// const PipelineConfig; field types: int, uint32_t, bool, float, double.
+/// const PipelineConfig; field types: int, int64_t, uint32_t, bool, float, double, enums.
 template <class C, class Visitor>
 requires std::same_as<std::remove_const_t<C>, PipelineConfig>
 void visit_pipeline_config_fields(C& c, Visitor&& v) {
@@ -169,6 +186,38 @@ void visit_pipeline_config_fields(C& c, Visitor&& v) {
   v("mapping.prune_free_space_votes", c.mapping.prune_free_space_votes,
     "... in at least this many window keyframes (>= 1)");
   v("mapping.seed", c.mapping.seed, "random keyframe choice (deterministic)");
+  // MapBudgetConfig, core/mapping/map_budget.hpp
+  v("map_budget.max_gaussians", c.map_budget.max_gaussians, "cap on the map's Gaussians; 0 = none");
+  v("map_budget.max_bytes", c.map_budget.max_bytes,
+    "cap on the bytes that grow with the map; 0 = none");
+  v("map_budget.high_water", c.map_budget.high_water,
+    "compaction starts at this fraction of the cap, (0, 1]");
+  v("map_budget.low_water", c.map_budget.low_water,
+    "... and compacts down to this fraction, (0, high_water)");
+  // CompactionConfig, core/compaction/compaction.hpp
+  v("compaction.method", c.compaction.method, "masc, random, opacity, kmeans or none");
+  v("compaction.merge_covariance", c.compaction.merge_covariance, "moments or barycenter");
+  v("compaction.knn", c.compaction.knn, "neighbours per Gaussian in the topology graph (k_nn)");
+  v("compaction.landmark_fraction", c.compaction.landmark_fraction,
+    "Nystrom landmarks as a fraction of the map (m / N)");
+  v("compaction.max_landmarks", c.compaction.max_landmarks, "... at most this many (>= 2)");
+  v("compaction.anchor_neighbors", c.compaction.anchor_neighbors,
+    "landmarks each Gaussian connects to (>= 1)");
+  v("compaction.embedding_dims", c.compaction.embedding_dims, "spectral coordinates (1 .. 16)");
+  v("compaction.sigma_geo", c.compaction.sigma_geo, "SKL bandwidth sigma_geo (MASC Eq. 5)");
+  v("compaction.sigma_app", c.compaction.sigma_app,
+    "colour bandwidth sigma_app, RGB 0..1 (MASC Eq. 5)");
+  v("compaction.spectral_weight", c.compaction.spectral_weight,
+    "weight of the spectral distance in the merge cost");
+  v("compaction.max_merge_exponent", c.compaction.max_merge_exponent,
+    "pairs with a larger Eq. 5 exponent never merge");
+  v("compaction.max_group_size", c.compaction.max_group_size,
+    "Gaussians merged into one at most (>= 2)");
+  v("compaction.kmeans_iterations", c.compaction.kmeans_iterations,
+    "Lloyd iterations of the kmeans baseline (>= 1)");
+  v("compaction.max_opacity", c.compaction.max_opacity,
+    "merged opacity is clamped to this, (0, 1)");
+  v("compaction.seed", c.compaction.seed, "random choices (deterministic)");
   // raster::RasterConfig, core/raster/rasterizer.hpp (num_threads: see kUnlistedConfigFields)
   v("raster.near_m", c.raster.near_m, "Gaussians with camera z below this are culled, metres");
   v("raster.low_pass_px2", c.raster.low_pass_px2,

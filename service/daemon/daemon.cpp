@@ -85,6 +85,20 @@ void on_skip(Daemon::State& s, int64_t frame_number, const Error& e) {
   }
 }
 
+/// Mapping thread: the memory cap's counts for the status; the first compaction is logged.
+void on_mapped(Daemon::State& s, const MappingResult& m) {
+  const std::lock_guard<std::mutex> lock(s.mutex);
+  s.map_cap = m.cap;
+  s.throttled += m.throttled;
+  s.map_memory = m.memory;
+  if (!m.compaction) return;
+  const CompactionRun& c = *m.compaction;
+  const auto level = s.compactions++ == 0 ? spdlog::level::info : spdlog::level::debug;
+  spdlog::log(level, "map compaction: {} -> {} Gaussians in {:.0f} ms (cap {}, method {})",
+              c.report.input, c.report.output, c.time_ms, m.cap,
+              compaction_method_name(s.config.pipeline.compaction.method));
+}
+
 /// One pass over a source with a fresh pipeline (the first pass may resume a snapshot).
 void run_pass(Daemon::State& s, std::unique_ptr<FrameSource> source, bool first) {
   auto pipeline = std::make_unique<SlamPipeline>(s.config.pipeline);
@@ -106,7 +120,8 @@ void run_pass(Daemon::State& s, std::unique_ptr<FrameSource> source, bool first)
     s.source_state = "streaming";
   }
   const RunnerStats stats = runner.run(
-      s.stop, [&](const FrameResult& r, const ProcessedFrame&) { on_frame(s, r); }, {},
+      s.stop, [&](const FrameResult& r, const ProcessedFrame&) { on_frame(s, r); },
+      [&](const MappingResult& m) { on_mapped(s, m); },
       [&](int64_t n, const Error& e) { on_skip(s, n, e); });
   const std::lock_guard<std::mutex> lock(s.mutex);
   s.runner = nullptr;

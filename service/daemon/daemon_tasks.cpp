@@ -94,13 +94,25 @@ bus::StatusMessage make_status(Daemon::State& s) {
 void publish_status(Daemon::State& s) {
   const bus::StatusMessage m = make_status(s);
   s.publisher->status(m);
+  int64_t cap = 0, compactions = 0;
+  MapMemory memory;
+  {
+    const std::lock_guard<std::mutex> lock(s.mutex);
+    cap = s.map_cap;
+    compactions = s.compactions;
+    memory = s.map_memory;
+  }
+  constexpr double kMiB = 1024.0 * 1024.0;
   spdlog::info(
-      "status: frame {} {} {:.1f} fps (coverage {:.2f}, {} lost) | map {} Gaussians v{} | rss "
-      "{:.0f} MiB | dropped {} frames, {} keyframes, {} messages | skipped {} | errors {} | "
-      "source {}",
+      "status: frame {} {} {:.1f} fps (coverage {:.2f}, {} lost) | map {}/{} Gaussians v{}, {} "
+      "compactions, {:.0f} MiB (copies {:.0f}, optimiser {:.0f}, rasterizers {:.0f}, keyframes "
+      "{:.0f}) | rss {:.0f} MiB | dropped {} frames, {} keyframes, {} messages | skipped {} | "
+      "errors {} | source {}",
       m.frame_index, tracking_state_name(m.state), m.fps, m.quality.coverage, m.lost_frames,
-      m.map_size, m.map_version, m.rss_mib, m.frames_dropped, m.keyframes_dropped,
-      m.publish_dropped, m.frames_skipped, m.errors, m.source_state);
+      m.map_size, cap > 0 ? std::to_string(cap) : "uncapped", m.map_version, compactions,
+      memory.total() / kMiB, memory.map_copies / kMiB, memory.optimizer / kMiB,
+      memory.rasterizers / kMiB, memory.keyframes / kMiB, m.rss_mib, m.frames_dropped,
+      m.keyframes_dropped, m.publish_dropped, m.frames_skipped, m.errors, m.source_state);
   s.notifier.status(fmt::format("{} {:.1f} fps, map {} Gaussians, {:.0f} MiB",
                                 tracking_state_name(m.state), m.fps, m.map_size, m.rss_mib));
 }

@@ -17,7 +17,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using Value = std::variant<int, uint32_t, int64_t, uint64_t, bool, float, double, std::string,
-                           std::optional<double>, OnSourceEnd>;
+                           std::optional<double>, OnSourceEnd, CompactionMethod, MergeCovariance>;
 using Fields = std::vector<std::pair<std::string, Value>>;
 
 const fs::path kSourceRoot = (fs::path(SPLATMAP_TEST_SOURCE_DIR) / "..").lexically_normal();
@@ -97,8 +97,10 @@ std::vector<T> candidates(const T& v) {
             "0.1,0,0,0,0,0,1"};
   } else if constexpr (std::is_same_v<T, std::optional<double>>) {
     return {v ? std::optional<double>() : std::optional<double>(1.0 / 3.0)};
-  } else if constexpr (std::is_same_v<T, OnSourceEnd>) {
-    return {OnSourceEnd::kLoop, OnSourceEnd::kIdle, OnSourceEnd::kExit};
+  } else if constexpr (std::is_enum_v<T>) {
+    std::vector<T> all;
+    for (const auto& [value, name] : config_enum_names(T{})) all.push_back(value);
+    return all;
   } else if constexpr (std::is_integral_v<T>) {
     return {static_cast<T>(v + 1), static_cast<T>(v - 1), static_cast<T>(v + 2)};
   } else {  // awkward decimals on purpose: the printed text must read back exactly

@@ -39,6 +39,8 @@ constexpr test::ConfigStructSpec kStructs[] = {
     {"core/tracking/fine_tracker.hpp", "FineTrackerConfig", "pipeline.tracking.fine."},
     {"core/pipeline/keyframe_selector.hpp", "KeyframeConfig", "pipeline.keyframes."},
     {"core/mapping/mapper.hpp", "MapperConfig", "pipeline.mapping."},
+    {"core/mapping/map_budget.hpp", "MapBudgetConfig", "pipeline.map_budget."},
+    {"core/compaction/compaction.hpp", "CompactionConfig", "pipeline.compaction."},
     {"core/raster/rasterizer.hpp", "RasterConfig", "pipeline.raster."},
 };
 

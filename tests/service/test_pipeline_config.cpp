@@ -19,7 +19,7 @@ namespace splatmap {
 namespace {
 
 namespace fs = std::filesystem;
-using Value = std::variant<int, uint32_t, bool, float, double>;
+using Value = std::variant<int, uint32_t, int64_t, bool, float, double>;  // enums as int
 using Fields = std::vector<std::pair<std::string, Value>>;
 
 const fs::path kSourceRoot = (fs::path(SPLATMAP_TEST_SOURCE_DIR) / "..").lexically_normal();
@@ -27,7 +27,12 @@ const fs::path kSourceRoot = (fs::path(SPLATMAP_TEST_SOURCE_DIR) / "..").lexical
 Fields fields_of(const PipelineConfig& c) {
   Fields out;
   visit_pipeline_config_fields(c, [&out](std::string_view name, const auto& field, const char*) {
-    out.emplace_back(std::string(name), Value(field));
+    using T = std::remove_cvref_t<decltype(field)>;
+    if constexpr (std::is_enum_v<T>) {
+      out.emplace_back(std::string(name), Value(static_cast<int>(field)));
+    } else {
+      out.emplace_back(std::string(name), Value(field));
+    }
   });
   return out;
 }
@@ -90,6 +95,12 @@ template <class T>
 std::vector<T> candidates(T v) {
   if constexpr (std::is_same_v<T, bool>) {
     return {!v};
+  } else if constexpr (std::is_enum_v<T>) {
+    std::vector<T> others;
+    for (const auto& [value, name] : config_enum_names(T{})) {
+      if (value != v) others.push_back(value);
+    }
+    return others;
   } else if constexpr (std::is_integral_v<T>) {
     return {static_cast<T>(v + 1), static_cast<T>(v - 1), static_cast<T>(v + 2)};
   } else {  // awkward decimals on purpose: the printed text must read back exactly
@@ -250,6 +261,8 @@ constexpr test::ConfigStructSpec kStructs[] = {
     {"core/tracking/fine_tracker.hpp", "FineTrackerConfig", "tracking.fine."},
     {"core/pipeline/keyframe_selector.hpp", "KeyframeConfig", "keyframes."},
     {"core/mapping/mapper.hpp", "MapperConfig", "mapping."},
+    {"core/mapping/map_budget.hpp", "MapBudgetConfig", "map_budget."},
+    {"core/compaction/compaction.hpp", "CompactionConfig", "compaction."},
     {"core/raster/rasterizer.hpp", "RasterConfig", "raster."},
     {"core/pipeline/slam_pipeline.hpp", "PipelineConfig", ""},
 };

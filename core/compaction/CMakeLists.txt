@@ -1,0 +1,5 @@
+target_sources(splatmap_core PRIVATE
+  compaction.cpp
+  gaussian_merge.cpp
+  spectral_graph.cpp
+)
