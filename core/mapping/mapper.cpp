@@ -19,6 +19,10 @@ using Clock = SteadyClock;
 // Processed depth is already range-checked (0 = invalid), so seeding accepts any positive depth.
 constexpr double kSeedMinDepthM = 1e-3;
 constexpr double kSeedMaxDepthM = 1e3;
+// The rasterizers' bytes per Gaussian vary with the view (tile entries per Gaussian) and their
+// buffers keep their capacity, so a byte cap counts them with this margin over the most measured
+// (a 12 % overshoot was measured without it, 160 px, 8 MiB cap).
+constexpr double kRasterBytesMargin = 1.5;
 
 /// Pixel ids of the strided grid with phase k: offsets (k mod s, (k / s) mod s), so s^2
 /// consecutive phases cover every pixel once.
@@ -78,18 +82,17 @@ MappingResult Mapper::add_keyframe(Keyframe keyframe, const std::function<void()
   const Keyframe& kf = window_.back();
 
   MappingResult result;
-  enforce_budget_before_expansion(kf, result);
-  result.added = expand(kf);
-  const int64_t cap = gaussian_cap();
-  result.cap = cap;
-  if (cap > 0 && static_cast<int64_t>(map_.size()) > cap) {  // throttle: the newest go
-    result.throttled = static_cast<int64_t>(map_.size()) - cap;
-    result.added -= result.throttled;
-    std::vector<uint8_t>& keep = adam_->keep;
-    keep.assign(map_.size(), 1);
-    std::fill(keep.begin() + cap, keep.end(), 0);
-    compact(keep);
+  result.cap = gaussian_cap();
+  const bool compacting = result.cap > 0 && compaction_.method != CompactionMethod::kNone;
+  const auto low_water = [&] {
+    return static_cast<size_t>(std::max(1.0, budget_.low_water * static_cast<double>(result.cap)));
+  };
+  if (compacting && static_cast<double>(map_.size()) >= budget_.high_water * result.cap) {
+    result.compactions.push_back(compact_to(low_water()));
   }
+  const size_t before = map_.size();
+  result.added = expand(kf);
+  enforce_budget_after_expansion(before, result);
   result.peak_size = static_cast<int64_t>(map_.size());
   if (on_expanded) on_expanded();
   adam_->pixel_phase = 0;  // the first iteration and the final evaluation see the same pixels
@@ -143,17 +146,31 @@ CompactionRun Mapper::compact_to(size_t target) {
   return run;
 }
 
-void Mapper::enforce_budget_before_expansion(const Keyframe& kf, MappingResult& result) {
-  const int64_t cap = gaussian_cap();
-  if (cap <= 0 || compaction_.method == CompactionMethod::kNone || map_.empty()) return;
-  const int64_t s = config_.seed_pixel_stride;
-  const int64_t max_new = ((kf.frame.width() + s - 1) / s) * ((kf.frame.height() + s - 1) / s);
+void Mapper::enforce_budget_after_expansion(size_t before, MappingResult& result) {
+  const int64_t cap = result.cap;
+  if (cap <= 0 || static_cast<int64_t>(map_.size()) <= cap) return;
+  if (compaction_.method != CompactionMethod::kNone) {
+    const double low = std::max(1.0, budget_.low_water * static_cast<double>(cap));
+    result.compactions.push_back(compact_to(static_cast<size_t>(low)));
+  }
   const int64_t n = static_cast<int64_t>(map_.size());
-  if (n < budget_.high_water * static_cast<double>(cap) && n + max_new <= cap) return;
-  const double low = budget_.low_water * static_cast<double>(cap);
-  // Room for this keyframe's expansion below the cap, and at least down to the low-water mark.
-  const int64_t target = std::min<int64_t>(static_cast<int64_t>(low), std::max<int64_t>(0, cap - max_new));
-  result.compaction = compact_to(static_cast<size_t>(std::max<int64_t>(target, 1)));
+  if (n <= cap) return;
+  // Throttle (reached without compaction: the new Gaussians are the last ones): keep an evenly
+  // spread subset of what this expansion added, dropping what exceeds the cap.
+  const int64_t first_new = std::min<int64_t>(static_cast<int64_t>(before), n);
+  const int64_t added = n - first_new;
+  const int64_t keep_new = std::max<int64_t>(0, cap - first_new);
+  std::vector<uint8_t>& keep = adam_->keep;
+  keep.assign(map_.size(), 1);
+  for (int64_t j = 0; j < added; ++j) {  // Bresenham: keep_new of `added`, evenly spaced
+    keep[first_new + j] = (j + 1) * keep_new / added > j * keep_new / added;
+  }
+  int64_t kept = first_new;
+  for (int64_t j = 0; j < added; ++j) kept += keep[first_new + j];
+  if (kept > cap) std::fill(keep.begin() + cap, keep.end(), 0);  // old ones alone exceed it
+  result.throttled = n - std::min(kept, cap);
+  result.added -= std::min(result.added, result.throttled);
+  compact(keep);
 }
 
 int64_t Mapper::gaussian_cap() const {
@@ -167,7 +184,7 @@ int64_t Mapper::gaussian_cap() const {
                                    static_cast<double>(m.rasterizers) / static_cast<double>(n));
     const double per_gaussian =
         static_cast<double>(kMapCopies * map_.bytes_per_gaussian() + GaussianAdam::kBytesPerGaussian) +
-        raster;
+        kRasterBytesMargin * raster;
     // The window gains the new keyframe's images before the next expansion.
     const int64_t keyframes = m.keyframes + (window_.empty() ? 0 : m.keyframes / static_cast<int64_t>(window_.size()));
     const int64_t by_bytes = static_cast<int64_t>(

@@ -17,10 +17,12 @@
 // contribution_sum, max_radius_px) are updated once per keyframe, from the render that measures
 // loss_last (the optimisation pixel subset when pixel_stride > 1).
 // Memory cap (map_budget.hpp): before expansion, when the map is at map_budget.high_water of its
-// cap or the keyframe's expansion could take it past the cap, compaction (compaction.hpp,
-// default MASC) brings it to low_water; Gaussians expansion would add beyond the cap are
-// dropped (throttled, counted). The edit reaches tracking with the next publication. The loss
-// of the previous keyframe is measured right before and after each compaction.
+// cap, compaction (compaction.hpp, default MASC) brings it to low_water; if expansion then takes
+// it past the cap, compaction runs again before the grown map is published (so only the
+// mapper's own copy ever exceeds the cap, by at most one keyframe's seeds); what compaction
+// cannot remove (method none) is throttled: evenly spread new Gaussians are dropped (counted).
+// The edit reaches tracking with the next publication. The loss of the previous keyframe is
+// measured right before and after each compaction.
 
 #include <atomic>
 #include <cstdint>
@@ -100,7 +102,7 @@ struct MappingResult {
   int64_t peak_size = 0;    ///< most Gaussians the map held during this keyframe
   int64_t cap = 0;          ///< the cap in Gaussians in force (0 = none)
   int64_t throttled = 0;    ///< Gaussians expansion did not add because of the cap
-  std::optional<CompactionRun> compaction;  ///< set when compaction ran
+  std::vector<CompactionRun> compactions;  ///< the compaction runs of this keyframe
   MapMemory memory;         ///< bytes that grow with the map, after this keyframe
   double time_ms = 0.0;     ///< wall time of this call
 };
@@ -150,8 +152,8 @@ class Mapper {
   /// kEvaluate only measures the loss (no statistics, no step).
   enum class StepMode { kApply, kStats, kEvaluate };
   double optimise_step(const Keyframe& kf, StepMode mode);
-  /// Budget checks before expanding for `kf` (compaction); fills result.compaction.
-  void enforce_budget_before_expansion(const Keyframe& kf, MappingResult& result);
+  /// The cap after expanding from `before` Gaussians: compaction, then throttling (header).
+  void enforce_budget_after_expansion(size_t before, MappingResult& result);
   int64_t expand(const Keyframe& kf);
   int64_t prune();
   /// Runs up to `iterations` steps within `budget_ms` (<= 0: no limit), keeping `reserve_ms`

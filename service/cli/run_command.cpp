@@ -95,8 +95,7 @@ void log_mapping(const MappingResult& m, RunLog& log) {
   }
   log.cap_gaussians = m.cap;
   log.throttled += m.throttled;
-  if (m.compaction) {
-    const CompactionRun& c = *m.compaction;
+  for (const CompactionRun& c : m.compactions) {
     log.compaction_ms.push_back(c.time_ms);
     if (c.loss_before > 0.0) log.compaction_loss_ratio.push_back(c.loss_after / c.loss_before);
     log.compaction_removed += c.report.removed;

@@ -91,12 +91,12 @@ void on_mapped(Daemon::State& s, const MappingResult& m) {
   s.map_cap = m.cap;
   s.throttled += m.throttled;
   s.map_memory = m.memory;
-  if (!m.compaction) return;
-  const CompactionRun& c = *m.compaction;
-  const auto level = s.compactions++ == 0 ? spdlog::level::info : spdlog::level::debug;
-  spdlog::log(level, "map compaction: {} -> {} Gaussians in {:.0f} ms (cap {}, method {})",
-              c.report.input, c.report.output, c.time_ms, m.cap,
-              compaction_method_name(s.config.pipeline.compaction.method));
+  for (const CompactionRun& c : m.compactions) {
+    const auto level = s.compactions++ == 0 ? spdlog::level::info : spdlog::level::debug;
+    spdlog::log(level, "map compaction: {} -> {} Gaussians in {:.0f} ms (cap {}, method {})",
+                c.report.input, c.report.output, c.time_ms, m.cap,
+                compaction_method_name(s.config.pipeline.compaction.method));
+  }
 }
 
 /// One pass over a source with a fresh pipeline (the first pass may resume a snapshot).

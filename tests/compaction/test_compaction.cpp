@@ -182,7 +182,7 @@ TEST(Compaction, AFittedMapRendersAlmostTheSameAfterMasc) {
 
 TEST(MapperBudget, TheCapHoldsAndCompactionRuns) {
   MapBudgetConfig budget;
-  budget.max_gaussians = 9000;
+  budget.max_gaussians = 6000;  // the first keyframe seeds ~4800, later ones add less
   Mapper mapper(test_mapper_config(3), test_raster_config(), budget);
   int compactions = 0;
   for (int k = 0; k < 10; ++k) {
@@ -190,10 +190,10 @@ TEST(MapperBudget, TheCapHoldsAndCompactionRuns) {
     EXPECT_LE(r.peak_size, budget.max_gaussians) << "keyframe " << k;
     EXPECT_LE(r.map_size, budget.max_gaussians) << "keyframe " << k;
     EXPECT_EQ(r.cap, budget.max_gaussians);
-    if (r.compaction) {
+    for (const CompactionRun& c : r.compactions) {
       ++compactions;
-      EXPECT_GT(r.compaction->report.input, r.compaction->report.output);
-      EXPECT_GT(r.compaction->loss_before, 0.0);
+      EXPECT_GT(c.report.input, c.report.output);
+      EXPECT_GT(c.loss_before, 0.0);
     }
   }
   EXPECT_GE(compactions, 1);
@@ -208,7 +208,19 @@ TEST(MapperBudget, WithoutCompactionExpansionIsThrottled) {
   const MappingResult r = mapper.add_keyframe(trajectory_keyframe(0, 0.0));
   EXPECT_GT(r.throttled, 0);
   EXPECT_LE(r.peak_size, 3000);
-  EXPECT_FALSE(r.compaction.has_value());
+  EXPECT_TRUE(r.compactions.empty());
+  // Throttling keeps an evenly spread subset: the seeds still cover the whole image.
+  raster::Rasterizer raster(test_raster_config());
+  const Keyframe kf = trajectory_keyframe(0, 0.0);
+  const raster::RenderOutput& render = render_at(raster, mapper.map(), kf.frame, kf.T_w_c);
+  const int h = kf.frame.height();
+  double top = 0.0, bottom = 0.0;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < kf.frame.width(); ++x) {
+      (y < h / 2 ? top : bottom) += render.alpha[static_cast<size_t>(y) * kf.frame.width() + x];
+    }
+  }
+  EXPECT_GT(bottom, 0.5 * top);
 }
 
 TEST(MapperBudget, AByteCapBecomesAGaussianCap) {
