@@ -104,6 +104,22 @@ TEST(ShippedDefaults, SyntheticSceneWithoutOptimisation) {
         {0.0065, 0.0, 0});
 }
 
+// The memory cap on the default source: 300 frames reach 72k Gaussians uncapped; capped at 30k
+// the map is compacted (MASC) again and again, the published map never exceeds the cap, and
+// tracking is not lost. Measured (bench_compaction.py, cap 28.9k): ATE 0.70 cm, PSNR 27.9 dB; the
+// PSNR floor allows for fewer iterations on a busy machine.
+TEST(ShippedDefaults, SyntheticSceneUnderAMemoryCap) {
+  const nlohmann::json s =
+      run("cap", "--source synthetic", "map_budget:\n  max_gaussians: 30000\n");
+  check("synthetic, map_budget.max_gaussians 30000", s, {0.0092, 22.0, 0});
+  ASSERT_FALSE(s.is_null());
+  EXPECT_LE(s.at("map").at("peak_gaussians").get<int64_t>(), 30000);
+  EXPECT_EQ(s.at("map").at("cap_gaussians").get<int64_t>(), 30000);
+  EXPECT_GE(s.at("compaction").at("runs").get<int>(), 3);
+  EXPECT_EQ(s.at("compaction").at("method").get<std::string>(), "masc");
+  EXPECT_GT(s.at("compaction").at("merged_groups").get<int64_t>(), 0);
+}
+
 TEST(ShippedDefaults, TumSlice) {
   SKIP_WITHOUT_DATA(kTumSlice);
   check("TUM slice", run("tum", "--source tum:" + test::data_path(kTumSlice).string()),
