@@ -142,7 +142,7 @@ std::vector<uint64_t> knn_edges(const KnnGraph& knn, size_t n) {
 size_t agglomerate_round(const GaussianGeometry& g, const CompactionConfig& c, size_t need,
                          int num_threads, int dims, GaussianGeometry& nodes,
                          std::vector<float>& emb, std::vector<std::vector<uint32_t>>& members,
-                         std::vector<uint64_t>& edges) {
+                         std::vector<double>& node_importance, std::vector<uint64_t>& edges) {
   const AffinityBandwidth bw{static_cast<float>(c.sigma_geo), static_cast<float>(c.sigma_app)};
   const size_t d = static_cast<size_t>(dims);
   std::vector<float> ex(edges.size()), sd(edges.size());
@@ -155,21 +155,29 @@ size_t agglomerate_round(const GaussianGeometry& g, const CompactionConfig& c, s
     for (size_t k = 0; k < d; ++k) s += (emb[a * d + k] - emb[b * d + k]) * (emb[a * d + k] - emb[b * d + k]);
     sd[e] = s;
   });
-  double sd_sum = 0.0;
+  double sd_sum = 0.0, imp_sum = 0.0;
   size_t candidates = 0;
+  const auto pair_importance = [&](size_t e) {
+    return node_importance[edges[e] >> 32] + node_importance[edges[e] & 0xffffffffu];
+  };
   for (size_t e = 0; e < edges.size(); ++e) {
     if (ex[e] <= c.max_merge_exponent) {
       sd_sum += sd[e];
+      imp_sum += pair_importance(e);
       ++candidates;
     }
   }
   const double sd_mean = candidates > 0 ? sd_sum / static_cast<double>(candidates) : 0.0;
   const double sw = sd_mean > kTinySpectral ? c.spectral_weight / sd_mean : 0.0;
+  const double imp_mean = candidates > 0 ? imp_sum / static_cast<double>(candidates) : 0.0;
+  const double iw = imp_mean > 0.0 ? c.importance_weight / imp_mean : 0.0;
   std::vector<std::pair<float, uint32_t>> order;
   order.reserve(candidates);
   for (size_t e = 0; e < edges.size(); ++e) {
     if (ex[e] <= c.max_merge_exponent) {
-      order.push_back({static_cast<float>(ex[e] + sw * sd[e]), static_cast<uint32_t>(e)});
+      const double scale = (1.0 - c.importance_weight) + iw * pair_importance(e);
+      order.push_back(
+          {static_cast<float>((ex[e] + sw * sd[e]) * scale), static_cast<uint32_t>(e)});
     }
   }
   std::sort(order.begin(), order.end());
@@ -195,6 +203,8 @@ size_t agglomerate_round(const GaussianGeometry& g, const CompactionConfig& c, s
     if (partner[a] >= 0 && static_cast<int64_t>(a) > partner[a]) new_id[a] = new_id[partner[a]];
   }
   std::vector<std::vector<uint32_t>> new_members(next);
+  std::vector<double> new_importance(next, 0.0);
+  for (size_t a = 0; a < n; ++a) new_importance[new_id[a]] += node_importance[a];
   std::vector<float> new_emb(next * d, 0.0f);
   GaussianGeometry nn;
   nn.mean.resize(next);
@@ -246,6 +256,7 @@ size_t agglomerate_round(const GaussianGeometry& g, const CompactionConfig& c, s
   nodes = std::move(nn);
   emb = std::move(new_emb);
   members = std::move(new_members);
+  node_importance = std::move(new_importance);
   return merges;
 }
 
@@ -265,20 +276,23 @@ Grouping group_masc(const GaussianMap& map, const GaussianGeometry& g, size_t ta
   std::vector<float> emb = spectral_embedding(anchors, c.embedding_dims, &dims);
   GaussianGeometry nodes = g;
   std::vector<std::vector<uint32_t>> members(n);
-  for (size_t i = 0; i < n; ++i) members[i] = {static_cast<uint32_t>(i)};
+  std::vector<double> node_importance(n);
+  for (size_t i = 0; i < n; ++i) {
+    members[i] = {static_cast<uint32_t>(i)};
+    node_importance[i] = importance(map, g, i);
+  }
   std::vector<uint64_t> edges = knn_edges(knn, n);
   size_t need = n - target;
   for (; out.rounds < kMaxRounds && need > 0; ++out.rounds) {
     const size_t merged =
-        agglomerate_round(g, c, need, num_threads, dims, nodes, emb, members, edges);
+        agglomerate_round(g, c, need, num_threads, dims, nodes, emb, members, node_importance,
+                          edges);
     if (merged == 0) break;
     need -= merged;
   }
   std::vector<std::pair<double, uint32_t>> scored;  // nodes by importance, for deletion
   for (size_t a = 0; a < members.size(); ++a) {
-    double s = 0.0;
-    for (uint32_t i : members[a]) s += importance(map, g, i);
-    scored.push_back({s, static_cast<uint32_t>(a)});
+    scored.push_back({node_importance[a], static_cast<uint32_t>(a)});
   }
   std::vector<uint32_t> removed_nodes;
   remove_lowest(std::move(scored), need, removed_nodes);
@@ -423,6 +437,9 @@ Status CompactionConfig::validate() const {
     return bad("spectral_weight", "finite and >= 0", spectral_weight);
   }
   if (!(max_merge_exponent >= 0.0)) return bad("max_merge_exponent", ">= 0", max_merge_exponent);
+  if (!(importance_weight >= 0.0 && importance_weight <= 1.0)) {
+    return bad("importance_weight", "in [0, 1]", importance_weight);
+  }
   if (max_group_size < 2) return bad("max_group_size", ">= 2", max_group_size);
   if (kmeans_iterations < 1) return bad("kmeans_iterations", ">= 1", kmeans_iterations);
   if (!(max_opacity > 0.0 && max_opacity < 1.0)) return bad("max_opacity", "in (0, 1)", max_opacity);

@@ -7,7 +7,10 @@
 //            graph-constrained agglomeration. Candidate pairs are the kNN edges whose Eq. 5
 //            exponent is at most max_merge_exponent (a larger one is a geometric discontinuity
 //            or a colour edge: never merged), ordered by
-//              cost = exponent + spectral_weight * |u_i - u_j|^2 / mean over edges of |u_i - u_j|^2
+//              cost = (exponent + spectral_weight * |u_i - u_j|^2 / mean over edges of |u_i - u_j|^2)
+//                     x (1 - importance_weight + importance_weight * (I_i + I_j) / mean (I_i + I_j))
+//            with I the importance (opacity x mean contribution, summed over a group): what a
+//            merge changes in the render scales with how much the pair contributes to it.
 //            Each round is a greedy matching in cost order (every group merges at most once, so
 //            groups stay compact and grow at most 2x per round); merged groups become nodes with
 //            their merged Gaussian and mean spectral coordinate, edges between them are
@@ -49,6 +52,7 @@ struct CompactionConfig {
   double sigma_geo = 3.0;           ///< SKL bandwidth sigma_geo (MASC Eq. 5)
   double sigma_app = 0.1;           ///< colour bandwidth sigma_app, RGB 0..1 (MASC Eq. 5)
   double spectral_weight = 1.0;     ///< weight of the spectral distance in the merge cost
+  double importance_weight = 0.0;   ///< merge cost x (1 - w + w x pair importance / mean), [0, 1]
   double max_merge_exponent = 8.0;  ///< pairs with a larger Eq. 5 exponent never merge
   int max_group_size = 8;           ///< Gaussians merged into one at most (>= 2)
   int kmeans_iterations = 4;        ///< Lloyd iterations of the kmeans baseline (>= 1)

@@ -8,6 +8,7 @@
 
 #include "core/geometry/se3.hpp"
 #include "core/map/gaussian_map.hpp"
+#include "core/mapping/map_budget.hpp"
 #include "core/tracking/tracker.hpp"
 
 namespace splatmap::bus {
@@ -31,6 +32,10 @@ struct StatusMessage {
   int64_t map_size = 0;     ///< Gaussians in the latest map
   int64_t map_version = 0;  ///< publication count of the latest map
   double rss_mib = 0.0;     ///< resident memory, MiB
+  int64_t map_cap = 0;      ///< cap on the map's Gaussians in force (0 = none)
+  int64_t compactions = 0;  ///< map compaction runs
+  int64_t throttled = 0;    ///< Gaussians expansion did not add because of the cap
+  MapMemory map_memory;     ///< bytes that grow with the map, by owner (map_budget.hpp)
   int64_t frames_read = 0;
   int64_t frames_skipped = 0;  ///< bad frames skipped by the source (corrupt, missing depth)
   int64_t frames_dropped = 0;  ///< frames dropped because tracking fell behind

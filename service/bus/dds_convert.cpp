@@ -143,6 +143,13 @@ splatmap_msg_Status to_dds_status(const StatusMessage& status) {
   msg.map_size = status.map_size;
   msg.map_version = status.map_version;
   msg.rss_mib = status.rss_mib;
+  msg.map_cap = status.map_cap;
+  msg.compactions = status.compactions;
+  msg.throttled = status.throttled;
+  msg.map_bytes_copies = status.map_memory.map_copies;
+  msg.map_bytes_optimizer = status.map_memory.optimizer;
+  msg.map_bytes_rasterizers = status.map_memory.rasterizers;
+  msg.map_bytes_keyframes = status.map_memory.keyframes;
   msg.frames_read = status.frames_read;
   msg.frames_skipped = status.frames_skipped;
   msg.frames_dropped = status.frames_dropped;
@@ -174,6 +181,11 @@ StatusMessage from_dds_status(const splatmap_msg_Status& msg) {
   status.map_size = msg.map_size;
   status.map_version = msg.map_version;
   status.rss_mib = msg.rss_mib;
+  status.map_cap = msg.map_cap;
+  status.compactions = msg.compactions;
+  status.throttled = msg.throttled;
+  status.map_memory = {msg.map_bytes_copies, msg.map_bytes_optimizer, msg.map_bytes_rasterizers,
+                       msg.map_bytes_keyframes};
   status.frames_read = msg.frames_read;
   status.frames_skipped = msg.frames_skipped;
   status.frames_dropped = msg.frames_dropped;

@@ -87,6 +87,13 @@ splatmap_lcm::status_t to_lcm_status(const StatusMessage& s) {
   m.map_size = s.map_size;
   m.map_version = s.map_version;
   m.rss_mib = s.rss_mib;
+  m.map_cap = s.map_cap;
+  m.compactions = s.compactions;
+  m.throttled = s.throttled;
+  m.map_bytes_copies = s.map_memory.map_copies;
+  m.map_bytes_optimizer = s.map_memory.optimizer;
+  m.map_bytes_rasterizers = s.map_memory.rasterizers;
+  m.map_bytes_keyframes = s.map_memory.keyframes;
   m.frames_read = s.frames_read;
   m.frames_skipped = s.frames_skipped;
   m.frames_dropped = s.frames_dropped;
@@ -116,6 +123,11 @@ Result<StatusMessage> from_lcm_status(const splatmap_lcm::status_t& m) {
   s.map_size = m.map_size;
   s.map_version = m.map_version;
   s.rss_mib = m.rss_mib;
+  s.map_cap = m.map_cap;
+  s.compactions = m.compactions;
+  s.throttled = m.throttled;
+  s.map_memory = {m.map_bytes_copies, m.map_bytes_optimizer, m.map_bytes_rasterizers,
+                  m.map_bytes_keyframes};
   s.frames_read = m.frames_read;
   s.frames_skipped = m.frames_skipped;
   s.frames_dropped = m.frames_dropped;

@@ -209,6 +209,8 @@ void visit_pipeline_config_fields(C& c, Visitor&& v) {
     "colour bandwidth sigma_app, RGB 0..1 (MASC Eq. 5)");
   v("compaction.spectral_weight", c.compaction.spectral_weight,
     "weight of the spectral distance in the merge cost");
+  v("compaction.importance_weight", c.compaction.importance_weight,
+    "merge cost x (1 - w + w x pair importance / mean), [0, 1]");
   v("compaction.max_merge_exponent", c.compaction.max_merge_exponent,
     "pairs with a larger Eq. 5 exponent never merge");
   v("compaction.max_group_size", c.compaction.max_group_size,

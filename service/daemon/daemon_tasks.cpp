@@ -81,6 +81,10 @@ bus::StatusMessage make_status(Daemon::State& s) {
   }
   m.keyframes = s.keyframes;
   m.lost_frames = s.lost_frames;
+  m.map_cap = s.map_cap;
+  m.compactions = s.compactions;
+  m.throttled = s.throttled;
+  m.map_memory = s.map_memory;
   m.publish_dropped = s.publisher ? s.publisher->dropped() : 0;
   m.errors = s.errors + (s.publisher ? s.publisher->errors() : 0);
   m.source = s.source_name;
@@ -94,14 +98,8 @@ bus::StatusMessage make_status(Daemon::State& s) {
 void publish_status(Daemon::State& s) {
   const bus::StatusMessage m = make_status(s);
   s.publisher->status(m);
-  int64_t cap = 0, compactions = 0;
-  MapMemory memory;
-  {
-    const std::lock_guard<std::mutex> lock(s.mutex);
-    cap = s.map_cap;
-    compactions = s.compactions;
-    memory = s.map_memory;
-  }
+  const int64_t cap = m.map_cap, compactions = m.compactions;
+  const MapMemory& memory = m.map_memory;
   constexpr double kMiB = 1024.0 * 1024.0;
   spdlog::info(
       "status: frame {} {} {:.1f} fps (coverage {:.2f}, {} lost) | map {}/{} Gaussians v{}, {} "

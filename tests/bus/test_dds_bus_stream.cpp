@@ -131,6 +131,10 @@ TEST(DdsBus, StatusArrivesWithEveryField) {
   s.map_size = 123456;
   s.map_version = 9;
   s.rss_mib = 512.5;
+  s.map_cap = 100000;
+  s.compactions = 3;
+  s.throttled = 7;
+  s.map_memory = {11, 22, 33, 44};
   s.frames_read = 100;
   s.frames_skipped = 2;
   s.frames_dropped = 3;
@@ -170,6 +174,13 @@ TEST(DdsBus, StatusArrivesWithEveryField) {
   EXPECT_EQ(r.map_size, s.map_size);
   EXPECT_EQ(r.map_version, s.map_version);
   EXPECT_EQ(r.rss_mib, s.rss_mib);
+  EXPECT_EQ(r.map_cap, s.map_cap);
+  EXPECT_EQ(r.compactions, s.compactions);
+  EXPECT_EQ(r.throttled, s.throttled);
+  EXPECT_EQ(r.map_memory.map_copies, s.map_memory.map_copies);
+  EXPECT_EQ(r.map_memory.optimizer, s.map_memory.optimizer);
+  EXPECT_EQ(r.map_memory.rasterizers, s.map_memory.rasterizers);
+  EXPECT_EQ(r.map_memory.keyframes, s.map_memory.keyframes);
   EXPECT_EQ(r.frames_read, s.frames_read);
   EXPECT_EQ(r.frames_skipped, s.frames_skipped);
   EXPECT_EQ(r.frames_dropped, s.frames_dropped);

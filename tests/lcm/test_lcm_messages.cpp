@@ -43,6 +43,8 @@ bus::StatusMessage test_status() {
   s.map_size = 123456;
   s.map_version = 17;
   s.rss_mib = 812.5;
+  s.map_cap = 150000, s.compactions = 4, s.throttled = 12;
+  s.map_memory = {1 << 20, 2 << 20, 3 << 20, 4 << 20};
   s.frames_read = 430, s.frames_skipped = 2, s.frames_dropped = 3, s.keyframes = 40;
   s.keyframes_dropped = 1, s.lost_frames = 5, s.publish_dropped = 6, s.errors = 7;
   s.source = "tum:/data/fr1_desk";
@@ -98,6 +100,13 @@ TEST(LcmMessages, StatusOverMemqIsExact) {
   EXPECT_EQ(got->map_size, sent.map_size);
   EXPECT_EQ(got->map_version, sent.map_version);
   EXPECT_EQ(got->rss_mib, sent.rss_mib);
+  EXPECT_EQ(got->map_cap, sent.map_cap);
+  EXPECT_EQ(got->compactions, sent.compactions);
+  EXPECT_EQ(got->throttled, sent.throttled);
+  EXPECT_EQ(got->map_memory.map_copies, sent.map_memory.map_copies);
+  EXPECT_EQ(got->map_memory.optimizer, sent.map_memory.optimizer);
+  EXPECT_EQ(got->map_memory.rasterizers, sent.map_memory.rasterizers);
+  EXPECT_EQ(got->map_memory.keyframes, sent.map_memory.keyframes);
   EXPECT_EQ(got->frames_read, sent.frames_read);
   EXPECT_EQ(got->frames_skipped, sent.frames_skipped);
   EXPECT_EQ(got->frames_dropped, sent.frames_dropped);

@@ -106,6 +106,10 @@ TEST_F(DaemonBus, LcmCarriesEveryPoseStatusAndTheFinalMap) {
   EXPECT_EQ(last.source_state, "ended");
   EXPECT_EQ(last.map_version, manifest()["map_version"].get<int64_t>());
   EXPECT_GT(last.rss_mib, 10.0);
+  EXPECT_EQ(last.map_cap, MapBudgetConfig{}.max_gaussians);  // the shipped cap, in force
+  EXPECT_GT(last.map_memory.map_copies, 0);
+  EXPECT_GT(last.map_memory.rasterizers, 0);
+  EXPECT_GT(last.map_memory.keyframes, 0);
   ASSERT_TRUE(lcm.last_map);
   EXPECT_EQ(lcm.last_map->version, manifest()["map_version"].get<int64_t>());
   const auto on_disk = read_ply_file(latest_dir() / "map.ply");
