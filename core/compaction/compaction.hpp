@@ -52,7 +52,7 @@ struct CompactionConfig {
   double sigma_geo = 3.0;           ///< SKL bandwidth sigma_geo (MASC Eq. 5)
   double sigma_app = 0.1;           ///< colour bandwidth sigma_app, RGB 0..1 (MASC Eq. 5)
   double spectral_weight = 1.0;     ///< weight of the spectral distance in the merge cost
-  double importance_weight = 0.0;   ///< merge cost x (1 - w + w x pair importance / mean), [0, 1]
+  double importance_weight = 1.0;   ///< merge cost x (1 - w + w x pair importance / mean), [0, 1]
   double max_merge_exponent = 8.0;  ///< pairs with a larger Eq. 5 exponent never merge
   int max_group_size = 8;           ///< Gaussians merged into one at most (>= 2)
   int kmeans_iterations = 4;        ///< Lloyd iterations of the kmeans baseline (>= 1)

@@ -155,7 +155,7 @@ pipeline:
     sigma_geo: 3.0                              # SKL bandwidth sigma_geo (MASC Eq. 5)
     sigma_app: 0.1                              # colour bandwidth sigma_app, RGB 0..1 (MASC Eq. 5)
     spectral_weight: 1.0                        # weight of the spectral distance in the merge cost
-    importance_weight: 0.0                      # merge cost x (1 - w + w x pair importance / mean), [0, 1]
+    importance_weight: 1.0                      # merge cost x (1 - w + w x pair importance / mean), [0, 1]
     max_merge_exponent: 8.0                     # pairs with a larger Eq. 5 exponent never merge
     max_group_size: 8                           # Gaussians merged into one at most (>= 2)
     kmeans_iterations: 4                        # Lloyd iterations of the kmeans baseline (>= 1)

@@ -171,7 +171,7 @@ TEST(Compaction, AFittedMapRendersAlmostTheSameAfterMasc) {
   for (const auto& [name, p] : psnr) {
     std::printf("  %-8s %.2f dB (uncompacted %.2f)\n", name.c_str(), p, before);
   }
-  // Measured: 34.46 -> masc 31.21, kmeans 29.0, opacity 19.3, random 18.4 dB. This map has one
+  // Measured: 34.46 -> masc 31.39, kmeans 29.0, opacity 19.3, random 18.4 dB. This map has one
   // surfel per 2 x 2 pixels and little overlap (three keyframes), so 40 % fewer Gaussians must
   // lose detail; redundant maps lose less (bench_compaction.py).
   EXPECT_GT(psnr["masc"], before - 4.0);
