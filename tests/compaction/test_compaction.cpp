@@ -156,6 +156,29 @@ TEST(Compaction, EveryMethodReachesItsTarget) {
   EXPECT_EQ(plan_compaction(fitted, target, none, 2, nullptr).added.size(), 0u);
 }
 
+TEST(Compaction, MascMergesThePairThatContributesLeastFirst) {
+  // Two identical pairs of overlapping discs far apart; one pair never contributed to a render.
+  GaussianMap map;
+  for (int pair = 0; pair < 2; ++pair) {
+    for (int k = 0; k < 2; ++k) {
+      GaussianParams p;
+      p.mean = Eigen::Vector3f(1.0f * pair + 0.002f * k, 0.0f, 0.0f);
+      p.log_scale = Eigen::Vector3f(std::log(0.01f), std::log(0.01f), std::log(0.001f));
+      p.opacity_logit = logit(0.9f);
+      map.push_back(p);
+      map.stats().times_seen.back() = 10;
+      map.stats().contribution_sum.back() = pair == 1 ? 0.0f : 50.0f;
+    }
+  }
+  CompactionConfig config;
+  config.knn = 1;
+  const MapEdit edit = plan_compaction(map, 3, config, 1, nullptr);
+  ASSERT_EQ(edit.added.size(), 1u);
+  EXPECT_EQ(edit.keep, (std::vector<uint8_t>{1, 1, 0, 0}));  // the unseen pair merged
+  config.importance_weight = 0.0;  // without the weighting the pairs tie: the first edge wins
+  EXPECT_EQ(plan_compaction(map, 3, config, 1, nullptr).keep, (std::vector<uint8_t>{0, 0, 1, 1}));
+}
+
 TEST(Compaction, AFittedMapRendersAlmostTheSameAfterMasc) {
   Mapper& mapper = fitted_mapper();
   const double before = mean_psnr(mapper.map(), mapper.window());
