@@ -138,28 +138,41 @@ std::vector<uint64_t> knn_edges(const KnnGraph& knn, size_t n) {
   return edges;
 }
 
-/// One agglomeration round (compaction.hpp). Returns the merges made (<= need).
-size_t agglomerate_round(const GaussianGeometry& g, const CompactionConfig& c, size_t need,
-                         int num_threads, int dims, GaussianGeometry& nodes,
-                         std::vector<float>& emb, std::vector<std::vector<uint32_t>>& members,
-                         std::vector<double>& node_importance, std::vector<uint64_t>& edges) {
+/// The graph of one agglomeration round: nodes (groups of original Gaussians) and their edges.
+struct NodeGraph {
+  GaussianGeometry nodes;                      // the merged Gaussian of each node
+  std::vector<float> emb;                      // [nodes, dims] mean spectral coordinates
+  std::vector<std::vector<uint32_t>> members;  // original indices of each node
+  std::vector<double> importance;              // summed importance of each node's members
+  std::vector<uint64_t> edges;                 // a << 32 | b, a < b, unique
+  size_t dims = 0;
+};
+
+/// Candidate edges of `graph` in merge-cost order (compaction.hpp), as edge indices.
+std::vector<uint32_t> merge_order(const NodeGraph& graph, const CompactionConfig& c,
+                                  int num_threads) {
   const AffinityBandwidth bw{static_cast<float>(c.sigma_geo), static_cast<float>(c.sigma_app)};
-  const size_t d = static_cast<size_t>(dims);
+  const std::vector<uint64_t>& edges = graph.edges;
+  const size_t d = graph.dims;
   std::vector<float> ex(edges.size()), sd(edges.size());
   parallel_for(static_cast<int64_t>(edges.size()), num_threads, [&](int64_t e) {
     const size_t a = edges[e] >> 32, b = edges[e] & 0xffffffffu;
-    ex[e] = members[a].size() + members[b].size() > static_cast<size_t>(c.max_group_size)
-                ? INFINITY
-                : affinity_exponent(nodes, a, b, bw);
+    ex[e] =
+        graph.members[a].size() + graph.members[b].size() > static_cast<size_t>(c.max_group_size)
+            ? INFINITY
+            : affinity_exponent(graph.nodes, a, b, bw);
     float s = 0.0f;
-    for (size_t k = 0; k < d; ++k) s += (emb[a * d + k] - emb[b * d + k]) * (emb[a * d + k] - emb[b * d + k]);
+    for (size_t k = 0; k < d; ++k) {
+      const float diff = graph.emb[a * d + k] - graph.emb[b * d + k];
+      s += diff * diff;
+    }
     sd[e] = s;
   });
+  const auto pair_importance = [&](size_t e) {
+    return graph.importance[edges[e] >> 32] + graph.importance[edges[e] & 0xffffffffu];
+  };
   double sd_sum = 0.0, imp_sum = 0.0;
   size_t candidates = 0;
-  const auto pair_importance = [&](size_t e) {
-    return node_importance[edges[e] >> 32] + node_importance[edges[e] & 0xffffffffu];
-  };
   for (size_t e = 0; e < edges.size(); ++e) {
     if (ex[e] <= c.max_merge_exponent) {
       sd_sum += sd[e];
@@ -176,87 +189,101 @@ size_t agglomerate_round(const GaussianGeometry& g, const CompactionConfig& c, s
   for (size_t e = 0; e < edges.size(); ++e) {
     if (ex[e] <= c.max_merge_exponent) {
       const double scale = (1.0 - c.importance_weight) + iw * pair_importance(e);
-      order.push_back(
-          {static_cast<float>((ex[e] + sw * sd[e]) * scale), static_cast<uint32_t>(e)});
+      order.push_back({static_cast<float>((ex[e] + sw * sd[e]) * scale), static_cast<uint32_t>(e)});
     }
   }
   std::sort(order.begin(), order.end());
-  const size_t n = members.size();
-  std::vector<int64_t> partner(n, -1);
-  size_t merges = 0;
-  for (const auto& [cost, e] : order) {
-    if (merges >= need) break;
-    const size_t a = edges[e] >> 32, b = edges[e] & 0xffffffffu;
-    if (partner[a] >= 0 || partner[b] >= 0) continue;
-    partner[a] = static_cast<int64_t>(b);
-    partner[b] = static_cast<int64_t>(a);
-    ++merges;
-  }
-  if (merges == 0) return 0;
-  // New nodes: a merged pair becomes the node of its smaller index.
-  std::vector<uint32_t> new_id(n);
+  std::vector<uint32_t> out(order.size());
+  for (size_t k = 0; k < order.size(); ++k) out[k] = order[k].second;
+  return out;
+}
+
+/// The nodes after merging each node a with partner[a] (-1 = none); new_id maps old to new.
+NodeGraph merged_graph(const GaussianGeometry& g, const CompactionConfig& c, int num_threads,
+                       const NodeGraph& graph, const std::vector<int64_t>& partner) {
+  const size_t n = graph.members.size(), d = graph.dims;
+  const auto second = [&](size_t a) {
+    return partner[a] >= 0 && static_cast<int64_t>(a) > partner[a];
+  };
+  std::vector<uint32_t> new_id(n);  // a merged pair becomes the node of its smaller index
   size_t next = 0;
   for (size_t a = 0; a < n; ++a) {
-    if (partner[a] < 0 || static_cast<int64_t>(a) < partner[a]) new_id[a] = static_cast<uint32_t>(next++);
+    if (!second(a)) new_id[a] = static_cast<uint32_t>(next++);
   }
   for (size_t a = 0; a < n; ++a) {
-    if (partner[a] >= 0 && static_cast<int64_t>(a) > partner[a]) new_id[a] = new_id[partner[a]];
+    if (second(a)) new_id[a] = new_id[partner[a]];
   }
-  std::vector<std::vector<uint32_t>> new_members(next);
-  std::vector<double> new_importance(next, 0.0);
-  for (size_t a = 0; a < n; ++a) new_importance[new_id[a]] += node_importance[a];
-  std::vector<float> new_emb(next * d, 0.0f);
-  GaussianGeometry nn;
+  NodeGraph out;
+  out.dims = d;
+  out.members.resize(next);
+  out.importance.assign(next, 0.0);
+  out.emb.assign(next * d, 0.0f);
+  for (size_t a = 0; a < n; ++a) {
+    std::vector<uint32_t>& m = out.members[new_id[a]];
+    m.insert(m.end(), graph.members[a].begin(), graph.members[a].end());
+    out.importance[new_id[a]] += graph.importance[a];
+    for (size_t k = 0; k < d; ++k) {
+      out.emb[new_id[a] * d + k] += graph.members[a].size() * graph.emb[a * d + k];
+    }
+  }
+  GaussianGeometry& nn = out.nodes;
   nn.mean.resize(next);
   nn.cov.resize(next);
   nn.cov_inv.resize(next);
   nn.rgb.resize(next);
   nn.opacity.resize(next);
-  for (size_t a = 0; a < n; ++a) {
-    std::vector<uint32_t>& m = new_members[new_id[a]];
-    m.insert(m.end(), members[a].begin(), members[a].end());
-    for (size_t k = 0; k < d; ++k) new_emb[new_id[a] * d + k] += members[a].size() * emb[a * d + k];
-  }
   parallel_for(static_cast<int64_t>(n), num_threads, [&](int64_t aa) {
     const size_t a = static_cast<size_t>(aa), o = new_id[a];
-    if (partner[a] >= 0 && static_cast<int64_t>(a) > partner[a]) return;  // done by the other
+    if (second(a)) return;  // done by its partner
     float norm = 0.0f;
-    for (size_t k = 0; k < d; ++k) norm += new_emb[o * d + k] * new_emb[o * d + k];
+    for (size_t k = 0; k < d; ++k) norm += out.emb[o * d + k] * out.emb[o * d + k];
     if (norm > 0.0f) {
-      for (size_t k = 0; k < d; ++k) new_emb[o * d + k] /= std::sqrt(norm);
+      for (size_t k = 0; k < d; ++k) out.emb[o * d + k] /= std::sqrt(norm);
     }
     if (partner[a] < 0) {
-      nn.mean[o] = nodes.mean[a];
-      nn.cov[o] = nodes.cov[a];
-      nn.cov_inv[o] = nodes.cov_inv[a];
-      nn.rgb[o] = nodes.rgb[a];
-      nn.opacity[o] = nodes.opacity[a];
+      nn.mean[o] = graph.nodes.mean[a];
+      nn.cov[o] = graph.nodes.cov[a];
+      nn.cov_inv[o] = graph.nodes.cov_inv[a];
+      nn.rgb[o] = graph.nodes.rgb[a];
+      nn.opacity[o] = graph.nodes.opacity[a];
       return;
     }
-    const Merged m = merge_members(g, new_members[o], c);
+    const Merged m = merge_members(g, out.members[o], c);
     nn.mean[o] = m.mean.cast<float>();
     nn.cov[o] = m.cov.cast<float>();
     const ScaleRotation sr = factor_covariance(m.cov);
     nn.cov_inv[o] = covariance_of(-sr.log_scale, sr.quat).cast<float>();
     nn.rgb[o] = Eigen::Vector3f::Zero();
-    for (size_t k = 0; k < new_members[o].size(); ++k) {
-      nn.rgb[o] += static_cast<float>(m.w[k]) * g.rgb[new_members[o][k]];
+    for (size_t k = 0; k < out.members[o].size(); ++k) {
+      nn.rgb[o] += static_cast<float>(m.w[k]) * g.rgb[out.members[o][k]];
     }
     nn.opacity[o] = static_cast<float>(m.opacity);
   });
-  for (uint64_t& e : edges) {
+  out.edges.reserve(graph.edges.size());
+  for (uint64_t e : graph.edges) {
     const uint64_t a = new_id[e >> 32], b = new_id[e & 0xffffffffu];
-    e = std::min(a, b) << 32 | std::max(a, b);
+    if (a != b) out.edges.push_back(std::min(a, b) << 32 | std::max(a, b));
   }
-  std::sort(edges.begin(), edges.end());
-  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
-  edges.erase(std::remove_if(edges.begin(), edges.end(),
-                             [](uint64_t e) { return (e >> 32) == (e & 0xffffffffu); }),
-              edges.end());
-  nodes = std::move(nn);
-  emb = std::move(new_emb);
-  members = std::move(new_members);
-  node_importance = std::move(new_importance);
+  std::sort(out.edges.begin(), out.edges.end());
+  out.edges.erase(std::unique(out.edges.begin(), out.edges.end()), out.edges.end());
+  return out;
+}
+
+/// One agglomeration round (compaction.hpp): a greedy matching in cost order, at most `need`
+/// merges. Returns the merges made; `graph` becomes the merged graph.
+size_t agglomerate_round(const GaussianGeometry& g, const CompactionConfig& c, size_t need,
+                         int num_threads, NodeGraph& graph) {
+  std::vector<int64_t> partner(graph.members.size(), -1);
+  size_t merges = 0;
+  for (uint32_t e : merge_order(graph, c, num_threads)) {
+    if (merges >= need) break;
+    const size_t a = graph.edges[e] >> 32, b = graph.edges[e] & 0xffffffffu;
+    if (partner[a] >= 0 || partner[b] >= 0) continue;
+    partner[a] = static_cast<int64_t>(b);
+    partner[b] = static_cast<int64_t>(a);
+    ++merges;
+  }
+  if (merges > 0) graph = merged_graph(g, c, num_threads, graph, partner);
   return merges;
 }
 
@@ -265,34 +292,35 @@ Grouping group_masc(const GaussianMap& map, const GaussianGeometry& g, size_t ta
   Grouping out;
   const size_t n = map.size();
   const KnnGraph knn = knn_graph(g.mean, c.knn, num_threads);
-  const size_t m = std::clamp<size_t>(static_cast<size_t>(c.landmark_fraction * n),
-                                      std::min<size_t>(kMinLandmarks, n),
-                                      static_cast<size_t>(c.max_landmarks));
+  const size_t m =
+      std::clamp<size_t>(static_cast<size_t>(c.landmark_fraction * n),
+                         std::min<size_t>(kMinLandmarks, n), static_cast<size_t>(c.max_landmarks));
   const std::vector<uint32_t> landmarks = farthest_point_sampling(g.mean, m);
   out.landmarks = static_cast<int>(landmarks.size());
   const AffinityBandwidth bw{static_cast<float>(c.sigma_geo), static_cast<float>(c.sigma_app)};
   const AnchorGraph anchors = anchor_graph(g, landmarks, c.anchor_neighbors, bw, num_threads);
   int dims = 0;
-  std::vector<float> emb = spectral_embedding(anchors, c.embedding_dims, &dims);
-  GaussianGeometry nodes = g;
-  std::vector<std::vector<uint32_t>> members(n);
-  std::vector<double> node_importance(n);
+  NodeGraph graph;
+  graph.emb = spectral_embedding(anchors, c.embedding_dims, &dims);
+  graph.dims = static_cast<size_t>(dims);
+  graph.nodes = g;
+  graph.members.resize(n);
+  graph.importance.resize(n);
   for (size_t i = 0; i < n; ++i) {
-    members[i] = {static_cast<uint32_t>(i)};
-    node_importance[i] = importance(map, g, i);
+    graph.members[i] = {static_cast<uint32_t>(i)};
+    graph.importance[i] = importance(map, g, i);
   }
-  std::vector<uint64_t> edges = knn_edges(knn, n);
+  graph.edges = knn_edges(knn, n);
   size_t need = n - target;
   for (; out.rounds < kMaxRounds && need > 0; ++out.rounds) {
-    const size_t merged =
-        agglomerate_round(g, c, need, num_threads, dims, nodes, emb, members, node_importance,
-                          edges);
+    const size_t merged = agglomerate_round(g, c, need, num_threads, graph);
     if (merged == 0) break;
     need -= merged;
   }
+  std::vector<std::vector<uint32_t>>& members = graph.members;
   std::vector<std::pair<double, uint32_t>> scored;  // nodes by importance, for deletion
   for (size_t a = 0; a < members.size(); ++a) {
-    scored.push_back({node_importance[a], static_cast<uint32_t>(a)});
+    scored.push_back({graph.importance[a], static_cast<uint32_t>(a)});
   }
   std::vector<uint32_t> removed_nodes;
   remove_lowest(std::move(scored), need, removed_nodes);
@@ -376,11 +404,16 @@ Grouping group_deletion(const GaussianMap& map, const GaussianGeometry& g, size_
 
 std::string_view compaction_method_name(CompactionMethod m) {
   switch (m) {
-    case CompactionMethod::kNone: return "none";
-    case CompactionMethod::kMasc: return "masc";
-    case CompactionMethod::kRandom: return "random";
-    case CompactionMethod::kOpacity: return "opacity";
-    case CompactionMethod::kKmeans: return "kmeans";
+    case CompactionMethod::kNone:
+      return "none";
+    case CompactionMethod::kMasc:
+      return "masc";
+    case CompactionMethod::kRandom:
+      return "random";
+    case CompactionMethod::kOpacity:
+      return "opacity";
+    case CompactionMethod::kKmeans:
+      return "kmeans";
   }
   return "?";
 }
@@ -402,9 +435,15 @@ MapEdit plan_compaction(const GaussianMap& map, size_t target, const CompactionC
   const GaussianGeometry g = gaussian_geometry(map, num_threads);
   Grouping grouping;
   switch (config.method) {
-    case CompactionMethod::kMasc: grouping = group_masc(map, g, target, config, num_threads); break;
-    case CompactionMethod::kKmeans: grouping = group_kmeans(g, target, config, num_threads); break;
-    default: grouping = group_deletion(map, g, target, config); break;
+    case CompactionMethod::kMasc:
+      grouping = group_masc(map, g, target, config, num_threads);
+      break;
+    case CompactionMethod::kKmeans:
+      grouping = group_kmeans(g, target, config, num_threads);
+      break;
+    default:
+      grouping = group_deletion(map, g, target, config);
+      break;
   }
   edit = make_edit(map, g, grouping, config, num_threads);
   r.removed = static_cast<int64_t>(grouping.removed.size());
@@ -442,7 +481,8 @@ Status CompactionConfig::validate() const {
   }
   if (max_group_size < 2) return bad("max_group_size", ">= 2", max_group_size);
   if (kmeans_iterations < 1) return bad("kmeans_iterations", ">= 1", kmeans_iterations);
-  if (!(max_opacity > 0.0 && max_opacity < 1.0)) return bad("max_opacity", "in (0, 1)", max_opacity);
+  if (!(max_opacity > 0.0 && max_opacity < 1.0))
+    return bad("max_opacity", "in (0, 1)", max_opacity);
   return std::nullopt;
 }
 

@@ -7,8 +7,10 @@
 //            graph-constrained agglomeration. Candidate pairs are the kNN edges whose Eq. 5
 //            exponent is at most max_merge_exponent (a larger one is a geometric discontinuity
 //            or a colour edge: never merged), ordered by
-//              cost = (exponent + spectral_weight * |u_i - u_j|^2 / mean over edges of |u_i - u_j|^2)
-//                     x (1 - importance_weight + importance_weight * (I_i + I_j) / mean (I_i + I_j))
+//              cost = (exponent + spectral_weight * |u_i - u_j|^2 / mean over edges of |u_i -
+//              u_j|^2)
+//                     x (1 - importance_weight + importance_weight * (I_i + I_j) / mean (I_i +
+//                     I_j))
 //            with I the importance (opacity x mean contribution, summed over a group): what a
 //            merge changes in the render scales with how much the pair contributes to it.
 //            Each round is a greedy matching in cost order (every group merges at most once, so
@@ -64,13 +66,13 @@ struct CompactionConfig {
 };
 
 struct CompactionReport {
-  int64_t input = 0;          ///< Gaussians before
-  int64_t output = 0;         ///< Gaussians after
-  int64_t removed = 0;        ///< Gaussians deleted outright
-  int64_t merged_groups = 0;  ///< new Gaussians, each from a group of 2 or more
-  int64_t merged_members = 0; ///< Gaussians merged into them
-  int rounds = 0;             ///< agglomeration rounds (masc)
-  int landmarks = 0;          ///< Nystrom landmarks (masc)
+  int64_t input = 0;           ///< Gaussians before
+  int64_t output = 0;          ///< Gaussians after
+  int64_t removed = 0;         ///< Gaussians deleted outright
+  int64_t merged_groups = 0;   ///< new Gaussians, each from a group of 2 or more
+  int64_t merged_members = 0;  ///< Gaussians merged into them
+  int rounds = 0;              ///< agglomeration rounds (masc)
+  int landmarks = 0;           ///< Nystrom landmarks (masc)
 };
 
 /// Plans the edit that brings `map` to at most `target` Gaussians with config.method (nothing

@@ -9,8 +9,8 @@
 namespace splatmap {
 namespace {
 
-constexpr double kMinVariance = 1e-18;  // eigenvalue floor before inverting (std-dev 1e-9 m)
-constexpr int kMassGrid = 12;           // samples per axis of the mass integral
+constexpr double kMinVariance = 1e-18;    // eigenvalue floor before inverting (std-dev 1e-9 m)
+constexpr int kMassGrid = 12;             // samples per axis of the mass integral
 constexpr double kMassExtentSigma = 3.0;  // the integral covers +-3 std-devs of every footprint
 
 /// a^p for symmetric a (eigenvalues floored at kMinVariance), p = +-1/2.

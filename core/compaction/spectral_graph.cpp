@@ -65,8 +65,7 @@ float skl_divergence(const GaussianGeometry& g, size_t i, size_t j) {
   return std::max(0.0f, 0.5f * (tr + maha - 6.0f));
 }
 
-float affinity_exponent(const GaussianGeometry& g, size_t i, size_t j,
-                        const AffinityBandwidth& b) {
+float affinity_exponent(const GaussianGeometry& g, size_t i, size_t j, const AffinityBandwidth& b) {
   return skl_divergence(g, i, j) / (b.sigma_geo * b.sigma_geo) +
          (g.rgb[i] - g.rgb[j]).squaredNorm() / (b.sigma_app * b.sigma_app);
 }
@@ -183,13 +182,14 @@ std::vector<float> spectral_embedding(const AnchorGraph& a, int dims, int* dims_
   const std::vector<double> deg = anchor_degrees(a);
   // G = D^-1/2 C Lambda^-1/2 (sparse rows); M = G^T G, m x m.
   std::vector<float> gval(n * k);
-  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(m));
+  Eigen::MatrixXd M =
+      Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(m));
   for (size_t i = 0; i < n; ++i) {
     const double di = deg[i] > 0.0 ? 1.0 / std::sqrt(deg[i]) : 0.0;
     for (size_t q = 0; q < k; ++q) {
       const uint32_t l = a.anchor[i * k + q];
-      gval[i * k + q] =
-          static_cast<float>(lambda[l] > 0.0 ? di * a.weight[i * k + q] / std::sqrt(lambda[l]) : 0.0);
+      gval[i * k + q] = static_cast<float>(
+          lambda[l] > 0.0 ? di * a.weight[i * k + q] / std::sqrt(lambda[l]) : 0.0);
     }
     for (size_t q = 0; q < k; ++q) {
       for (size_t r = 0; r < k; ++r) {
@@ -213,7 +213,8 @@ std::vector<float> spectral_embedding(const AnchorGraph& a, int dims, int* dims_
     for (size_t q = 0; q < k; ++q) u += gval[i * k + q] * P.row(a.anchor[i * k + q]).transpose();
     const double norm = u.norm();
     if (norm > 0.0) u /= norm;
-    for (int c = 0; c < dims; ++c) out[i * static_cast<size_t>(dims) + c] = static_cast<float>(u[c]);
+    for (int c = 0; c < dims; ++c)
+      out[i * static_cast<size_t>(dims) + c] = static_cast<float>(u[c]);
   }
   return out;
 }

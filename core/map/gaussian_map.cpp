@@ -98,7 +98,9 @@ GaussianParams GaussianMap::get(size_t i) const {
 
 void GaussianMap::append(const GaussianMap& other) {
   SPLATMAP_CHECK(other.sh_degree_ == sh_degree_, "append: SH degree differs");
-  const auto cat = [](auto& dst, const auto& src) { dst.insert(dst.end(), src.begin(), src.end()); };
+  const auto cat = [](auto& dst, const auto& src) {
+    dst.insert(dst.end(), src.begin(), src.end());
+  };
   cat(means_, other.means_);
   cat(log_scales_, other.log_scales_);
   cat(quats_, other.quats_);

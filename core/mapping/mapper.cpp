@@ -105,8 +105,8 @@ MappingResult Mapper::add_keyframe(Keyframe keyframe, const std::function<void()
   result.memory = memory();
   if (!map_.empty()) {  // the largest rasterizer bytes per Gaussian seen (gaussian_cap())
     raster_bytes_per_gaussian_ =
-        std::max(raster_bytes_per_gaussian_, static_cast<double>(result.memory.rasterizers) /
-                                                 static_cast<double>(map_.size()));
+        std::max(raster_bytes_per_gaussian_,
+                 static_cast<double>(result.memory.rasterizers) / static_cast<double>(map_.size()));
   }
   result.time_ms = ms_since(t0);
   return result;
@@ -134,9 +134,9 @@ void Mapper::apply_edit(const MapEdit& edit) {
 
 CompactionRun Mapper::compact_to(size_t target) {
   CompactionRun run;
-  const Keyframe* probe = window_.size() >= 2   ? &window_[window_.size() - 2]
-                          : !window_.empty() ? &window_.back()
-                                             : nullptr;
+  const Keyframe* probe = window_.size() >= 2 ? &window_[window_.size() - 2]
+                          : !window_.empty()  ? &window_.back()
+                                              : nullptr;
   if (probe != nullptr) run.loss_before = optimise_step(*probe, StepMode::kEvaluate);
   const Clock::time_point t0 = Clock::now();
   const MapEdit edit = plan_compaction(map_, target, compaction_, num_threads_, &run.report);
@@ -182,13 +182,14 @@ int64_t Mapper::gaussian_cap() const {
     // measured so far (workspaces keep their capacity, and views differ in tile entries).
     const double raster = std::max(raster_bytes_per_gaussian_,
                                    static_cast<double>(m.rasterizers) / static_cast<double>(n));
-    const double per_gaussian =
-        static_cast<double>(kMapCopies * map_.bytes_per_gaussian() + GaussianAdam::kBytesPerGaussian) +
-        kRasterBytesMargin * raster;
+    const double per_gaussian = static_cast<double>(kMapCopies * map_.bytes_per_gaussian() +
+                                                    GaussianAdam::kBytesPerGaussian) +
+                                kRasterBytesMargin * raster;
     // The window gains the new keyframe's images before the next expansion.
-    const int64_t keyframes = m.keyframes + (window_.empty() ? 0 : m.keyframes / static_cast<int64_t>(window_.size()));
-    const int64_t by_bytes = static_cast<int64_t>(
-        static_cast<double>(budget_.max_bytes - keyframes) / per_gaussian);
+    const int64_t keyframes =
+        m.keyframes + (window_.empty() ? 0 : m.keyframes / static_cast<int64_t>(window_.size()));
+    const int64_t by_bytes =
+        static_cast<int64_t>(static_cast<double>(budget_.max_bytes - keyframes) / per_gaussian);
     cap = cap > 0 ? std::min(cap, by_bytes) : by_bytes;
     cap = std::max<int64_t>(cap, 1);
   }
@@ -201,7 +202,8 @@ MapMemory Mapper::memory() const {
   m.optimizer = static_cast<int64_t>(adam_->adam.size() * GaussianAdam::kBytesPerGaussian);
   m.rasterizers = static_cast<int64_t>(2 * raster_->workspace_bytes());
   for (const Keyframe& kf : window_) {
-    for (const cv::Mat* mat : {&kf.frame.rgb, &kf.frame.gray, &kf.frame.depth_m, &kf.frame.weight}) {
+    for (const cv::Mat* mat :
+         {&kf.frame.rgb, &kf.frame.gray, &kf.frame.depth_m, &kf.frame.weight}) {
       m.keyframes += static_cast<int64_t>(mat->total() * mat->elemSize());
     }
   }

@@ -60,16 +60,16 @@ struct MapperConfig {
   double lr_opacity_logits = 5e-2;  ///< opacity logits
   double lr_sh_dc = 3e-2;           ///< SH DC coefficients
   // Expansion.
-  int seed_pixel_stride = 2;           ///< expansion samples every n-th pixel (>= 1)
-  double seed_scale_factor = 0.5;      ///< new Gaussian in-plane std-dev on the image as a
-                                       ///< fraction of the seeding grid spacing
-                                       ///< (seed_pixel_stride px)
+  int seed_pixel_stride = 2;       ///< expansion samples every n-th pixel (>= 1)
+  double seed_scale_factor = 0.5;  ///< new Gaussian in-plane std-dev on the image as a
+                                   ///< fraction of the seeding grid spacing
+                                   ///< (seed_pixel_stride px)
   bool seed_surfels = true;  ///< seeds are flat discs on the local depth surface (false: spheres)
   double seed_thickness_ratio = 0.1;    ///< surfel std-dev along its normal / in-plane, (0, 1]
   double seed_opacity = 0.95;           ///< opacity of new Gaussians, (0, 1)
   double seed_smoothing_inv_m = 0.005;  ///< seed depth bilateral range sigma, 1/m (0 = off)
-  bool seed_missing_depth = true;      ///< also seed holes without observed depth (row-nearest depth)
-  double expand_min_alpha = 0.5;       ///< render opacity below this = hole
+  bool seed_missing_depth = true;  ///< also seed holes without observed depth (row-nearest depth)
+  double expand_min_alpha = 0.5;   ///< render opacity below this = hole
   double expand_depth_error_m = 0.05;  ///< observed surface in front of the render by more = new
   double expand_color_error = 0.3;     ///< mean |colour error| above this (with depth agreeing
                                        ///< within expand_depth_error_m) also seeds
@@ -94,17 +94,17 @@ struct CompactionRun {
 
 struct MappingResult {
   int iterations = 0;
-  double loss_first = 0.0;  ///< loss of the first iteration (on the new keyframe)
-  double loss_last = 0.0;   ///< loss of the new keyframe after the last iteration
-  int64_t added = 0;        ///< Gaussians added by expansion
-  int64_t removed = 0;      ///< Gaussians deleted
-  int64_t map_size = 0;     ///< Gaussians after this keyframe
-  int64_t peak_size = 0;    ///< most Gaussians the map held during this keyframe
-  int64_t cap = 0;          ///< the cap in Gaussians in force (0 = none)
-  int64_t throttled = 0;    ///< Gaussians expansion did not add because of the cap
+  double loss_first = 0.0;                 ///< loss of the first iteration (on the new keyframe)
+  double loss_last = 0.0;                  ///< loss of the new keyframe after the last iteration
+  int64_t added = 0;                       ///< Gaussians added by expansion
+  int64_t removed = 0;                     ///< Gaussians deleted
+  int64_t map_size = 0;                    ///< Gaussians after this keyframe
+  int64_t peak_size = 0;                   ///< most Gaussians the map held during this keyframe
+  int64_t cap = 0;                         ///< the cap in Gaussians in force (0 = none)
+  int64_t throttled = 0;                   ///< Gaussians expansion did not add because of the cap
   std::vector<CompactionRun> compactions;  ///< the compaction runs of this keyframe
-  MapMemory memory;         ///< bytes that grow with the map, after this keyframe
-  double time_ms = 0.0;     ///< wall time of this call
+  MapMemory memory;                        ///< bytes that grow with the map, after this keyframe
+  double time_ms = 0.0;                    ///< wall time of this call
 };
 
 class Mapper {

@@ -206,13 +206,12 @@ size_t Rasterizer::workspace_bytes() const {
   const auto b = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
   const RenderOutput& o = w.out;
   return b(w.active) + b(w.proj) + b(w.ellipse) + b(w.cached_tiles) + b(w.bins.entry_offset) +
-         b(w.bins.entry_tile) + b(w.bins.tile_start) + b(w.bins.tile_gauss) +
-         b(w.bins.tile_entry) + b(w.bins.chunk_cursor) + b(w.visible_ids) + b(w.listed_ids) +
-         b(w.sort_buffers.keys) + b(w.sort_buffers.keys_tmp) + b(w.sort_buffers.ids_tmp) +
-         b(w.sort_buffers.hist) + b(w.pixel_selected) + b(w.contribution_slots) +
-         b(w.grad_slots) + b(w.pose_blocks) + b(o.color) + b(o.depth) + b(o.alpha) +
-         b(o.final_transmittance) + b(o.last_contributor) + b(o.visible) + b(o.contribution) +
-         b(o.radius_px);
+         b(w.bins.entry_tile) + b(w.bins.tile_start) + b(w.bins.tile_gauss) + b(w.bins.tile_entry) +
+         b(w.bins.chunk_cursor) + b(w.visible_ids) + b(w.listed_ids) + b(w.sort_buffers.keys) +
+         b(w.sort_buffers.keys_tmp) + b(w.sort_buffers.ids_tmp) + b(w.sort_buffers.hist) +
+         b(w.pixel_selected) + b(w.contribution_slots) + b(w.grad_slots) + b(w.pose_blocks) +
+         b(o.color) + b(o.depth) + b(o.alpha) + b(o.final_transmittance) + b(o.last_contributor) +
+         b(o.visible) + b(o.contribution) + b(o.radius_px);
 }
 
 const RenderOutput& Rasterizer::forward(const GaussianMap& map, const RenderView& view,

@@ -82,7 +82,8 @@ void register_compact_command(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   cmd->add_option("--merge", opts->merge, "merged covariance: moments | barycenter")
       ->capture_default_str();
-  cmd->add_option("--threads", opts->threads, "threads")->check(CLI::Range(1, 64))
+  cmd->add_option("--threads", opts->threads, "threads")
+      ->check(CLI::Range(1, 64))
       ->capture_default_str();
   cmd->callback([opts, &exit_code] { exit_code = run_compact(*opts); });
 }

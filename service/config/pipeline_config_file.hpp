@@ -27,8 +27,8 @@
 namespace splatmap {
 
 /// The YAML spellings of the compaction enums (found by the loader through config_enum_names).
-inline constexpr std::array<std::pair<CompactionMethod, std::string_view>, 5> kCompactionMethodNames =
-    {{
+inline constexpr std::array<std::pair<CompactionMethod, std::string_view>, 5>
+    kCompactionMethodNames = {{
         {CompactionMethod::kMasc, "masc"},
         {CompactionMethod::kRandom, "random"},
         {CompactionMethod::kOpacity, "opacity"},

@@ -69,10 +69,10 @@ struct Daemon::State {
   int64_t version_base = 0;  // map versions of earlier passes, so versions keep increasing
   Trajectory trajectory;
   // Written by the mapping thread (on_mapped), guarded by `mutex`.
-  int64_t map_cap = 0;       // the cap in Gaussians in force (0 = none)
-  int64_t compactions = 0;   // compaction runs
-  int64_t throttled = 0;     // Gaussians expansion did not add because of the cap
-  MapMemory map_memory;      // bytes that grow with the map, after the last keyframe
+  int64_t map_cap = 0;      // the cap in Gaussians in force (0 = none)
+  int64_t compactions = 0;  // compaction runs
+  int64_t throttled = 0;    // Gaussians expansion did not add because of the cap
+  MapMemory map_memory;     // bytes that grow with the map, after the last keyframe
 
   // Main thread only.
   int64_t errors = 0;  // snapshot writes that failed

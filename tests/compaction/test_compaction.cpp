@@ -28,7 +28,8 @@ Mapper& fitted_mapper() {
 double mean_psnr(const GaussianMap& map, const std::deque<Keyframe>& window) {
   raster::Rasterizer raster(test_raster_config());
   double total = 0.0;
-  for (const Keyframe& kf : window) total += render_psnr(render_at(raster, map, kf.frame, kf.T_w_c), kf.frame);
+  for (const Keyframe& kf : window)
+    total += render_psnr(render_at(raster, map, kf.frame, kf.T_w_c), kf.frame);
   return total / static_cast<double>(window.size());
 }
 

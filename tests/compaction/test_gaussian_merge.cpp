@@ -35,8 +35,8 @@ TEST(BuresBarycenter, CommutingCovariancesGiveTheMeanOfTheSquareRoots) {
                                              Eigen::Vector3d(9e-4, 1e-4, 1e-6).asDiagonal()};
   const std::vector<double> w = {0.25, 0.75};
   const Eigen::Matrix3d s = bures_barycenter(covs, w);
-  const Eigen::Vector3d expected_sd = 0.25 * Eigen::Vector3d(1e-2, 2e-2, 3e-3) +
-                                      0.75 * Eigen::Vector3d(3e-2, 1e-2, 1e-3);
+  const Eigen::Vector3d expected_sd =
+      0.25 * Eigen::Vector3d(1e-2, 2e-2, 3e-3) + 0.75 * Eigen::Vector3d(3e-2, 1e-2, 1e-3);
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(std::sqrt(s(k, k)), expected_sd[k], 1e-9);
 }
 
@@ -92,7 +92,7 @@ TEST(BuresBarycenter, MascEquation10AsPrintedDoesNotGiveTheBarycenter) {
     s = r_inv * t * r_inv;
   }
   EXPECT_NEAR(std::sqrt(correct(0, 0)), 0.02, 1e-9);  // (0.01 + 0.03) / 2
-  EXPECT_LT(s.norm(), 1e-6 * correct.norm());  // collapsed towards 0
+  EXPECT_LT(s.norm(), 1e-6 * correct.norm());         // collapsed towards 0
   EXPECT_LT(objective(correct, covs, w), objective(s, covs, w));
 }
 
@@ -176,8 +176,8 @@ TEST(MergedOpacity, KeepsTheRenderedMass) {
     double alpha;
   };
   // The last two saturate (opaque discs side by side): the footprint grows instead.
-  for (const Case c : {Case{0.0, 0.5}, Case{0.01, 0.6}, Case{0.02, 0.3}, Case{0.005, 0.9},
-                       Case{0.01, 0.95}}) {
+  for (const Case c :
+       {Case{0.0, 0.5}, Case{0.01, 0.6}, Case{0.02, 0.3}, Case{0.005, 0.9}, Case{0.01, 0.95}}) {
     const std::vector<MergeInput> members = {{Eigen::Vector3d(-c.offset_m, 0, 0), disc, c.alpha},
                                              {Eigen::Vector3d(c.offset_m, 0, 0), disc, c.alpha}};
     std::vector<double> w(2);
@@ -190,8 +190,8 @@ TEST(MergedOpacity, KeepsTheRenderedMass) {
     for (const MergeInput& m : members) add(before, m.mean, m.cov, m.opacity);
     add(after, Eigen::Vector3d::Zero(), grown, alpha);
     const double mb = rendered_mass(before), ma = rendered_mass(after);
-    EXPECT_NEAR(ma / mb, 1.0, 0.08) << "offset " << c.offset_m << " alpha " << c.alpha
-                                    << ": merged opacity " << alpha;
+    EXPECT_NEAR(ma / mb, 1.0, 0.08)
+        << "offset " << c.offset_m << " alpha " << c.alpha << ": merged opacity " << alpha;
   }
 }
 
