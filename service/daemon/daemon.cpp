@@ -117,6 +117,7 @@ void run_pass(Daemon::State& s, std::unique_ptr<FrameSource> source, bool first)
     }
     s.pipeline = std::move(pipeline);
     s.runner = &runner;
+    s.map_cap = s.config.pipeline.map_budget.max_gaussians;  // until the mapper reports one
     s.source_state = "streaming";
   }
   const RunnerStats stats = runner.run(
