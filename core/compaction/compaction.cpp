@@ -434,16 +434,21 @@ MapEdit plan_compaction(const GaussianMap& map, size_t target, const CompactionC
   }
   const GaussianGeometry g = gaussian_geometry(map, num_threads);
   Grouping grouping;
-  switch (config.method) {
-    case CompactionMethod::kMasc:
-      grouping = group_masc(map, g, target, config, num_threads);
-      break;
-    case CompactionMethod::kKmeans:
-      grouping = group_kmeans(g, target, config, num_threads);
-      break;
-    default:
-      grouping = group_deletion(map, g, target, config);
-      break;
+  if (target == 0) {  // nothing may stay: delete every Gaussian
+    grouping.removed.resize(n);
+    std::iota(grouping.removed.begin(), grouping.removed.end(), 0u);
+  } else {
+    switch (config.method) {
+      case CompactionMethod::kMasc:
+        grouping = group_masc(map, g, target, config, num_threads);
+        break;
+      case CompactionMethod::kKmeans:
+        grouping = group_kmeans(g, target, config, num_threads);
+        break;
+      default:
+        grouping = group_deletion(map, g, target, config);
+        break;
+    }
   }
   edit = make_edit(map, g, grouping, config, num_threads);
   r.removed = static_cast<int64_t>(grouping.removed.size());

@@ -157,6 +157,31 @@ TEST(Compaction, EveryMethodReachesItsTarget) {
   EXPECT_EQ(plan_compaction(fitted, target, none, 2, nullptr).added.size(), 0u);
 }
 
+TEST(Compaction, TinyMapsAndZeroTargets) {
+  for (size_t n = 1; n <= 6; ++n) {
+    GaussianMap map;
+    for (size_t i = 0; i < n; ++i) {
+      GaussianParams p;
+      p.mean = Eigen::Vector3f(0.003f * static_cast<float>(i), 0.0f, 0.0f);
+      p.log_scale = Eigen::Vector3f::Constant(std::log(0.002f));
+      map.push_back(p);
+    }
+    for (CompactionMethod method : {CompactionMethod::kMasc, CompactionMethod::kRandom,
+                                    CompactionMethod::kOpacity, CompactionMethod::kKmeans}) {
+      for (size_t target : {size_t{0}, size_t{1}, n / 2}) {
+        CompactionConfig config;
+        config.method = method;
+        GaussianMap m = map;
+        const MapEdit edit = plan_compaction(m, target, config, 2, nullptr);
+        ASSERT_FALSE(validate_map_edit(edit, m).has_value());
+        apply_map_edit(edit, m);
+        EXPECT_LE(m.size(), target) << n << " " << target;
+        EXPECT_FALSE(m.validate().has_value());
+      }
+    }
+  }
+}
+
 TEST(Compaction, MascMergesThePairThatContributesLeastFirst) {
   // Two identical pairs of overlapping discs far apart; one pair never contributed to a render.
   GaussianMap map;

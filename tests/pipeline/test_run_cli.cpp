@@ -50,6 +50,37 @@ TEST(RunCli, SyntheticWritesTrajectoryMapAndSummary) {
   EXPECT_GT(s.at("fps").get<double>(), 0.0);
   EXPECT_GT(s.at("peak_rss_mb").get<double>(), 10.0);
   EXPECT_FALSE(s.at("timings_ms").at("track").is_null());
+  EXPECT_EQ(s.at("map").at("final_gaussians"), map->size());
+  EXPECT_EQ(s.at("map").at("cap_gaussians"), 150000);
+  EXPECT_GT(s.at("map").at("peak_bytes").get<int64_t>(), 0);
+  EXPECT_EQ(s.at("compaction").at("method"), "masc");
+  EXPECT_EQ(s.at("compaction").at("runs"), 0);  // 30 frames stay far below the cap
+
+  // `splatmap compact` on the saved map: every method, a ratio, and bad arguments.
+  for (const char* method : {"masc", "kmeans", "opacity", "random"}) {
+    const fs::path compacted = out / (std::string(method) + ".ply");
+    const auto c = test::run_cli("compact '" + (out / "map.ply").string() + "' '" +
+                                     compacted.string() + "' --ratio 0.4 --method " + method,
+                                 true);
+    ASSERT_EQ(c.exit_code, 0) << c.output;
+    auto small = read_ply_file(compacted);
+    ASSERT_TRUE(small) << small.error().to_string();
+    EXPECT_LE(small->size(), map->size() * 4 / 10) << method;
+    EXPECT_GT(small->size(), map->size() * 3 / 10) << method;
+    EXPECT_FALSE(small->validate().has_value()) << method;
+  }
+  const auto none = test::run_cli("compact '" + (out / "map.ply").string() + "' '" +
+                                      (out / "zero.ply").string() + "' --ratio 0",
+                                  true);
+  ASSERT_EQ(none.exit_code, 0) << none.output;
+  auto zero = read_ply_file(out / "zero.ply");
+  ASSERT_TRUE(zero) << zero.error().to_string();
+  EXPECT_EQ(zero->size(), 0u);
+  const auto bad = test::run_cli("compact '" + (out / "map.ply").string() + "' '" +
+                                     (out / "x.ply").string() + "' --method fancy",
+                                 true);
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.output.find("--method"), std::string::npos) << bad.output;
   fs::remove_all(out);
 }
 
