@@ -115,7 +115,7 @@ MapEdit make_edit(const GaussianMap& map, const GaussianGeometry& g, const Group
   return edit;
 }
 
-/// Deletes the `count` lowest-scoring of `candidates` (score ascending) into grouping.removed.
+/// Appends the indices of the `count` lowest scores of `scored` (score, index) to `removed`.
 void remove_lowest(std::vector<std::pair<double, uint32_t>> scored, size_t count,
                    std::vector<uint32_t>& removed) {
   count = std::min(count, scored.size());

@@ -206,6 +206,20 @@ TEST(Pipeline, ConfigValidationNamesFields) {
   c = PipelineConfig{};
   c.processing.max_depth_m = 0.0;
   EXPECT_NE(c.validate()->detail.find("processing.max_depth_m"), std::string::npos);
+  c = PipelineConfig{};
+  c.map_budget.low_water = 0.95;  // above high_water 0.9
+  ASSERT_TRUE(c.validate());
+  EXPECT_EQ(c.validate()->detail,
+            "map_budget.low_water must be in (0, map_budget.high_water), got 0.950000");
+  c = PipelineConfig{};
+  c.map_budget.max_gaussians = -1;
+  EXPECT_NE(c.validate()->detail.find("map_budget.max_gaussians"), std::string::npos);
+  c = PipelineConfig{};
+  c.compaction.max_group_size = 1;
+  EXPECT_NE(c.validate()->detail.find("compaction.max_group_size"), std::string::npos);
+  c = PipelineConfig{};
+  c.compaction.importance_weight = 2.0;
+  EXPECT_NE(c.validate()->detail.find("compaction.importance_weight"), std::string::npos);
   EXPECT_FALSE(PipelineConfig{}.validate());
 }
 

@@ -200,6 +200,11 @@ TEST(PipelineConfigFile, WrongTypeIsNamed) {
             "raster.near_m: '1e50' is out of range");
   EXPECT_EQ(parse_error("raster:\n  near_m: inf\n").detail,
             "raster.near_m: expected a number, got 'inf'");
+  EXPECT_EQ(parse_error("compaction:\n  method: fancy\n").detail,
+            "compaction.method: expected masc, random, opacity, kmeans or none, got 'fancy'");
+  EXPECT_EQ(parse_ok("compaction:\n  method: kmeans\n  merge_covariance: barycenter\n")
+                .compaction.merge_covariance,
+            MergeCovariance::kBarycenter);
 }
 
 TEST(PipelineConfigFile, ValidateErrorSurfacesWithTheFieldName) {
