@@ -49,7 +49,7 @@ TARGET = ("daemon demo with one competing busy process: >= 95 % of the frames it
 SEGMENT = re.compile(r"map segment \d+ starts at frame")
 LCM_SYNC = 0xEDA1DA01
 # splatmap_lcm::status_t (idl/lcm/status_t.lcm) after the 8-byte fingerprint, up to the strings
-STATUS_T = struct.Struct(">qdqb4d2i2dd2qd8q")
+STATUS_T = struct.Struct(">qdqb4d2i2dd2qd7q8q")  # ... rss_mib, 7 memory-cap fields, 8 counters
 
 
 def run(cmd, log_path, timeout, env=None):
@@ -75,7 +75,9 @@ def last_status(lcmlog):
     f = STATUS_T.unpack_from(last, 8)
     names = "frames_read frames_skipped frames_dropped keyframes keyframes_dropped lost_frames " \
             "publish_dropped errors".split()
-    return dict(zip(names, f[-8:]), frame_index=f[2], state=f[3])
+    cap = "map_cap compactions throttled map_bytes_copies map_bytes_optimizer " \
+          "map_bytes_rasterizers map_bytes_keyframes".split()
+    return dict(zip(names, f[-8:]), **dict(zip(cap, f[-15:-8])), frame_index=f[2], state=f[3])
 
 
 def ground_truth(a, work):
