@@ -59,6 +59,7 @@ add_executable(splatmap
   cli/run_command.cpp
   cli/record_command.cpp
   cli/compact_command.cpp
+  cli/render_command.cpp
   cli/run_report.cpp
   cli/source_options.cpp
 )

@@ -11,5 +11,6 @@ void register_replay_command(CLI::App& app, int& exit_code);   // replay --sourc
 void register_run_command(CLI::App& app, int& exit_code);      // run --source SRC --out DIR
 void register_record_command(CLI::App& app, int& exit_code);   // record --source SRC --out FILE
 void register_compact_command(CLI::App& app, int& exit_code);  // compact IN.ply OUT.ply --ratio R
+void register_render_command(CLI::App& app, int& exit_code);   // render --map M --trajectory T
 
 }  // namespace splatmap::cli

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   splatmap::cli::register_run_command(app, exit_code);
   splatmap::cli::register_record_command(app, exit_code);
   splatmap::cli::register_compact_command(app, exit_code);
+  splatmap::cli::register_render_command(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -81,6 +81,38 @@ TEST(RunCli, SyntheticWritesTrajectoryMapAndSummary) {
                                  true);
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.output.find("--method"), std::string::npos) << bad.output;
+
+  // `splatmap render` at every 10th estimated pose, then the render read back as a TUM source.
+  const fs::path render = out / "render";
+  const auto rr = test::run_cli("render --map '" + (out / "map.ply").string() + "' --trajectory '" +
+                                    (out / "trajectory.txt").string() +
+                                    "' --camera 525,525,319.5,239.5,640,480 --every 10 --out '" +
+                                    render.string() + "'",
+                                true);
+  ASSERT_EQ(rr.exit_code, 0) << rr.output;
+  size_t pngs = 0;
+  for (const auto& e : fs::directory_iterator(render / "rgb"))
+    pngs += e.path().extension() == ".png";
+  EXPECT_EQ(pngs, 3u);  // poses 0, 10, 20
+  for (const char* f : {"rgb.txt", "depth.txt", "associations.txt", "camera.yaml"}) {
+    EXPECT_TRUE(fs::exists(render / f)) << f;
+  }
+  const auto back =
+      test::run_cli("run --source 'tum:" + render.string() +
+                        "' --sync-mapping --progress-s 0 --out '" + (out / "rerun").string() + "'",
+                    true);
+  ASSERT_EQ(back.exit_code, 0) << back.output;
+  auto rerun = read_file_text(out / "rerun" / "summary.json");
+  ASSERT_TRUE(rerun);
+  const nlohmann::json rs = nlohmann::json::parse(*rerun);
+  EXPECT_EQ(rs.at("frames"), 3);
+  EXPECT_EQ(rs.at("lost_frames"), 0);
+  const auto no_camera = test::run_cli("render --map '" + (out / "map.ply").string() +
+                                           "' --trajectory '" + (out / "trajectory.txt").string() +
+                                           "' --camera 1,2,3 --out '" + render.string() + "'",
+                                       true);
+  EXPECT_EQ(no_camera.exit_code, 2);
+  EXPECT_NE(no_camera.output.find("--camera"), std::string::npos) << no_camera.output;
   fs::remove_all(out);
 }
 
