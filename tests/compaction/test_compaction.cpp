@@ -225,6 +225,13 @@ TEST(Compaction, AFittedMapRendersAlmostTheSameAfterMasc) {
   // lose detail; redundant maps lose less (bench_compaction.py).
   EXPECT_GT(psnr["masc"], before - 4.0);
   EXPECT_GT(psnr["masc"], psnr["kmeans"]);
+  // One compaction of the pipeline (high water 0.9 -> low water 0.7 of the cap: 78 % kept):
+  // measured 34.46 -> 33.11 dB.
+  GaussianMap map = mapper.map();
+  apply_map_edit(plan_compaction(map, map.size() * 7 / 9, CompactionConfig{}, 2, nullptr), map);
+  const double one_step = mean_psnr(map, mapper.window());
+  std::printf("  masc to 7/9: %.2f dB\n", one_step);
+  EXPECT_GT(one_step, before - 2.0);
   EXPECT_GT(psnr["masc"], psnr["random"]);
   EXPECT_GT(psnr["masc"], psnr["opacity"]);
 }
