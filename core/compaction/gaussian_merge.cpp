@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "core/common/check.hpp"
 
@@ -89,10 +90,9 @@ double mass_preserving_opacity(std::span<const MergeInput> members, const Eigen:
   e.col(0) = eig.eigenvectors().col(1);
   e.col(1) = eig.eigenvectors().col(2);
   // Footprints: 2-D marginals (offset o, inverse covariance) of the members and the merge.
-  constexpr int kMaxMembers = 64;
-  const size_t n = std::min<size_t>(members.size(), kMaxMembers);
-  Eigen::Vector2d o[kMaxMembers];
-  Eigen::Matrix2d inv[kMaxMembers];
+  const size_t n = members.size();
+  std::vector<Eigen::Vector2d> o(n);
+  std::vector<Eigen::Matrix2d> inv(n);
   Eigen::Vector2d lo(0.0, 0.0), hi(0.0, 0.0);
   const Eigen::Matrix2d c_merged = e.transpose() * cov * e;
   const Eigen::Matrix2d inv_merged = c_merged.inverse();
