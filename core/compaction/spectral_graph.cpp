@@ -46,15 +46,19 @@ GaussianGeometry gaussian_geometry(const GaussianMap& map, int num_threads) {
   parallel_for(static_cast<int64_t>(n), num_threads, [&](int64_t ii) {
     const size_t i = static_cast<size_t>(ii);
     g.mean[i] = Eigen::Vector3f(means[3 * i], means[3 * i + 1], means[3 * i + 2]);
-    Eigen::Vector3f ls(log_s[3 * i], log_s[3 * i + 1], log_s[3 * i + 2]);
+    const Eigen::Vector3f ls(log_s[3 * i], log_s[3 * i + 1], log_s[3 * i + 2]);
     const Eigen::Vector4f q(quats[4 * i], quats[4 * i + 1], quats[4 * i + 2], quats[4 * i + 3]);
     g.cov[i] = covariance_of(ls, q).cast<float>();
-    ls = ls.cwiseMax(static_cast<float>(0.5 * std::log(kMinVariance)));
-    g.cov_inv[i] = covariance_of(-ls, q).cast<float>();  // R diag(1/s^2) R^T
+    g.cov_inv[i] = inverse_covariance(ls, q);
     for (int c = 0; c < 3; ++c) g.rgb[i][c] = sh_dc_to_rgb(dc[3 * i + c]);
     g.opacity[i] = sigmoid(logits[i]);
   });
   return g;
+}
+
+Eigen::Matrix3f inverse_covariance(const Eigen::Vector3f& log_scale, const Eigen::Vector4f& quat) {
+  const Eigen::Vector3f ls = log_scale.cwiseMax(static_cast<float>(0.5 * std::log(kMinVariance)));
+  return covariance_of(-ls, quat).cast<float>();  // R diag(1/s^2) R^T
 }
 
 float skl_divergence(const GaussianGeometry& g, size_t i, size_t j) {
@@ -93,6 +97,19 @@ KnnGraph knn_graph(std::span<const Eigen::Vector3f> points, int k, int num_threa
     }
   });
   return graph;
+}
+
+std::vector<uint32_t> nearest_points(std::span<const Eigen::Vector3f> refs,
+                                     std::span<const Eigen::Vector3f> queries, int num_threads) {
+  SPLATMAP_CHECK(!refs.empty(), "nearest_points: no reference points");
+  const PointCloud cloud{refs};
+  const KdTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(kLeafSize));
+  std::vector<uint32_t> out(queries.size());
+  parallel_for(static_cast<int64_t>(queries.size()), num_threads, [&](int64_t i) {
+    float d2 = 0.0f;
+    tree.knnSearch(queries[i].data(), 1, &out[i], &d2);
+  });
+  return out;
 }
 
 std::vector<uint32_t> farthest_point_sampling(std::span<const Eigen::Vector3f> points, size_t m) {
@@ -157,14 +174,9 @@ AnchorGraph anchor_graph(const GaussianGeometry& g, std::span<const uint32_t> la
 std::vector<double> anchor_degrees(const AnchorGraph& a) {
   const size_t k = static_cast<size_t>(a.k);
   const size_t n = k > 0 ? a.anchor.size() / k : 0;
-  std::vector<double> lambda(a.landmarks, 0.0);  // Lambda = diag(C^T 1)
-  for (size_t e = 0; e < n * k; ++e) lambda[a.anchor[e]] += a.weight[e];
-  // C^T 1 = lambda, so Lambda^-1 (C^T 1) is 1 on every used landmark; kept in the general form.
-  std::vector<double> r(a.landmarks, 0.0);
-  for (size_t l = 0; l < a.landmarks; ++l) r[l] = lambda[l] > 0.0 ? lambda[l] / lambda[l] : 0.0;
-  std::vector<double> d(n, 0.0);
+  std::vector<double> d(n, 0.0);  // C's row sums (header)
   for (size_t i = 0; i < n; ++i) {
-    for (size_t q = 0; q < k; ++q) d[i] += a.weight[i * k + q] * r[a.anchor[i * k + q]];
+    for (size_t q = 0; q < k; ++q) d[i] += a.weight[i * k + q];
   }
   return d;
 }

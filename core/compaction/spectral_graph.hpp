@@ -36,6 +36,9 @@ struct GaussianGeometry {
 
 GaussianGeometry gaussian_geometry(const GaussianMap& map, int num_threads);
 
+/// Inverse of the covariance R diag(exp(log_scale))^2 R^T, std-devs floored (1e-8 m) first.
+Eigen::Matrix3f inverse_covariance(const Eigen::Vector3f& log_scale, const Eigen::Vector4f& quat);
+
 /// Symmetrised KL divergence of Gaussians i and j of `g` (MASC Eq. 4, d = 3).
 float skl_divergence(const GaussianGeometry& g, size_t i, size_t j);
 
@@ -56,6 +59,10 @@ struct KnnGraph {
 };
 KnnGraph knn_graph(std::span<const Eigen::Vector3f> points, int k, int num_threads);
 
+/// Index of the nearest of `refs` for every query point (refs must not be empty).
+std::vector<uint32_t> nearest_points(std::span<const Eigen::Vector3f> refs,
+                                     std::span<const Eigen::Vector3f> queries, int num_threads);
+
 /// `m` indices by farthest-point sampling from index 0 (all indices when m >= N).
 std::vector<uint32_t> farthest_point_sampling(std::span<const Eigen::Vector3f> points, size_t m);
 
@@ -69,7 +76,8 @@ struct AnchorGraph {
 AnchorGraph anchor_graph(const GaussianGeometry& g, std::span<const uint32_t> landmarks, int k,
                          const AffinityBandwidth& b, int num_threads);
 
-/// Degrees of the Nystrom affinity, d = C Lambda^-1 (C^T 1), one per Gaussian.
+/// Degrees of the Nystrom affinity, d = C Lambda^-1 (C^T 1), one per Gaussian. Since
+/// Lambda = diag(C^T 1), Lambda^-1 (C^T 1) = 1 and d is C's row sums.
 std::vector<double> anchor_degrees(const AnchorGraph& a);
 
 /// Largest embedding dimension.

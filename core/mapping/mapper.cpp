@@ -84,11 +84,8 @@ MappingResult Mapper::add_keyframe(Keyframe keyframe, const std::function<void()
   MappingResult result;
   result.cap = gaussian_cap();
   const bool compacting = result.cap > 0 && compaction_.method != CompactionMethod::kNone;
-  const auto low_water = [&] {
-    return static_cast<size_t>(std::max(1.0, budget_.low_water * static_cast<double>(result.cap)));
-  };
   if (compacting && static_cast<double>(map_.size()) >= budget_.high_water * result.cap) {
-    result.compactions.push_back(compact_to(low_water()));
+    result.compactions.push_back(compact_to(low_water(result.cap)));
   }
   const size_t before = map_.size();
   result.added = expand(kf);
@@ -146,12 +143,15 @@ CompactionRun Mapper::compact_to(size_t target) {
   return run;
 }
 
+size_t Mapper::low_water(int64_t cap) const {
+  return static_cast<size_t>(std::max(1.0, budget_.low_water * static_cast<double>(cap)));
+}
+
 void Mapper::enforce_budget_after_expansion(size_t before, MappingResult& result) {
   const int64_t cap = result.cap;
   if (cap <= 0 || static_cast<int64_t>(map_.size()) <= cap) return;
   if (compaction_.method != CompactionMethod::kNone) {
-    const double low = std::max(1.0, budget_.low_water * static_cast<double>(cap));
-    result.compactions.push_back(compact_to(static_cast<size_t>(low)));
+    result.compactions.push_back(compact_to(low_water(cap)));
   }
   const int64_t n = static_cast<int64_t>(map_.size());
   if (n <= cap) return;

@@ -152,6 +152,8 @@ class Mapper {
   /// kEvaluate only measures the loss (no statistics, no step).
   enum class StepMode { kApply, kStats, kEvaluate };
   double optimise_step(const Keyframe& kf, StepMode mode);
+  /// The compaction target for a cap: map_budget.low_water x cap (at least 1).
+  size_t low_water(int64_t cap) const;
   /// The cap after expanding from `before` Gaussians: compaction, then throttling (header).
   void enforce_budget_after_expansion(size_t before, MappingResult& result);
   int64_t expand(const Keyframe& kf);

@@ -9,6 +9,7 @@
 
 #include "core/compaction/compaction.hpp"
 #include "service/cli/commands.hpp"
+#include "service/config/pipeline_config_file.hpp"
 #include "service/io/map_file.hpp"
 
 namespace splatmap::cli {
@@ -22,30 +23,29 @@ struct CompactOptions {
   int threads = 2;
 };
 
-int run_compact(const CompactOptions& o) {
-  CompactionConfig config;
-  const std::pair<const char*, CompactionMethod> methods[] = {
-      {"masc", CompactionMethod::kMasc},
-      {"random", CompactionMethod::kRandom},
-      {"opacity", CompactionMethod::kOpacity},
-      {"kmeans", CompactionMethod::kKmeans}};
-  bool found = false;
-  for (const auto& [name, m] : methods) {
-    if (o.method == name) {
-      config.method = m;
-      found = true;
+/// The enum value spelt `name` in a config name table (the YAML spellings), if any.
+template <class Table, class E>
+bool from_name(const Table& table, const std::string& name, E& out) {
+  for (const auto& [value, spelling] : table) {
+    if (spelling == name) {
+      out = value;
+      return true;
     }
   }
-  if (!found) {
+  return false;
+}
+
+int run_compact(const CompactOptions& o) {
+  CompactionConfig config;
+  if (!from_name(kCompactionMethodNames, o.method, config.method) ||
+      config.method == CompactionMethod::kNone) {
     spdlog::error("--method must be masc, random, opacity or kmeans, got '{}'", o.method);
     return 2;
   }
-  if (o.merge != "moments" && o.merge != "barycenter") {
+  if (!from_name(kMergeCovarianceNames, o.merge, config.merge_covariance)) {
     spdlog::error("--merge must be moments or barycenter, got '{}'", o.merge);
     return 2;
   }
-  config.merge_covariance =
-      o.merge == "moments" ? MergeCovariance::kMomentMatch : MergeCovariance::kBarycenter;
   Result<GaussianMap> map = read_ply_file(o.in);
   if (!map) {
     spdlog::error("{}", map.error().to_string());
