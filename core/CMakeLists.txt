@@ -13,7 +13,7 @@ target_link_libraries(splatmap_core
   PRIVATE splatmap_build_flags)
 
 # Each area adds its sources with target_sources() in its own folder.
-foreach(area map eval compaction mapping raster tracking pipeline)
+foreach(area map eval compaction masking mapping raster tracking pipeline)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

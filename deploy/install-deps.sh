@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs every package splatmap builds, tests and runs with (Debian 12). Idempotent: a second run
 # only checks. Also creates the Python environments of the interop tests (tests/interop):
-#   .venv         plyfile, numpy, lcm 1.5.3, and cyclonedds 0.10.2 built against Debian's libddsc
+#   .venv         plyfile, numpy, onnx, lcm 1.5.3, and cyclonedds 0.10.2 built against Debian's libddsc
 #   .venv-cdds11  the cyclonedds 11 wheel (it bundles Cyclone DDS 11: the XTypes peer)
 # Usage: deploy/install-deps.sh            (as root, or with sudo available)
 set -euo pipefail
@@ -43,8 +43,8 @@ fi
 # Python interop tools in a project-local venv (Debian's system Python is externally managed).
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 VENV="$ROOT/.venv"
-PY_PACKAGES=(plyfile==1.0.3 numpy)
-if ! "$VENV/bin/python3" -c "import plyfile, numpy" 2>/dev/null; then
+PY_PACKAGES=(plyfile==1.0.3 numpy onnx==1.23.2)  # onnx: the tests build a tiny segmentation model
+if ! "$VENV/bin/python3" -c "import plyfile, numpy, onnx" 2>/dev/null; then
   echo "install-deps: creating $VENV with ${PY_PACKAGES[*]}"
   /usr/bin/python3 -m venv "$VENV"
   "$VENV/bin/pip" install -q --disable-pip-version-check "${PY_PACKAGES[@]}"

@@ -15,7 +15,7 @@ function(splatmap_add_test)
   gtest_discover_tests(${T_NAME} PROPERTIES LABELS ${T_LABEL} DISCOVERY_TIMEOUT 60)
 endfunction()
 
-foreach(area core eval map drivers synthetic camera service raster tracking mapping compaction pipeline bus lcm daemon
+foreach(area core eval map drivers synthetic camera service raster tracking mapping compaction masking pipeline bus lcm daemon
     splatmapd interop deploy bench)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})

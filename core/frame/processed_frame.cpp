@@ -22,12 +22,10 @@ ProcessedFrame ProcessedFrame::clone() const {
   out.gray = gray.clone();
   out.depth_m = depth_m.clone();
   out.weight = weight.clone();
+  out.reference_mask = reference_mask.clone();
   return out;
 }
 
-namespace {
-
-/// Camera for an output of width w (pixel centres kept consistent as in PinholeCamera::scaled).
 PinholeCamera resized_camera(const PinholeCamera& in, int w, int h) {
   PinholeCamera out = in;
   const double sx = static_cast<double>(w) / in.width;
@@ -41,6 +39,8 @@ PinholeCamera resized_camera(const PinholeCamera& in, int w, int h) {
   out.distortion = {};
   return out;
 }
+
+namespace {
 
 /// Valid depths of a block that agree within this fraction of the nearest are averaged.
 constexpr float kBlockAgreeRel = 0.02f;

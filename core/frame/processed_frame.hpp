@@ -28,7 +28,11 @@ struct ProcessedFrame {
   cv::Mat rgb;           ///< [H, W] CV_32FC3 RGB in [0, 1]
   cv::Mat gray;          ///< [H, W] CV_32FC1 intensity in [0, 1] (0.299 R + 0.587 G + 0.114 B)
   cv::Mat depth_m;       ///< [H, W] CV_32FC1 metres; 0 = invalid (out of range, NaN, hole)
-  cv::Mat weight;        ///< [H, W] CV_32FC1 in [0, 1]; 0 = masked (frame.mask non-zero)
+  cv::Mat weight;  ///< [H, W] CV_32FC1 in [0, 1]: the semantic prior M'_sem, 0 = dynamic
+                   ///< (prepare_frame: frame.mask non-zero; SlamPipeline then applies
+                   ///< masking.semantic and the dilation, dynamic_masks.hpp)
+  cv::Mat reference_mask;  ///< [H, W] CV_32FC1 ground-truth static mask, when the source has
+                           ///< masks and the prior is not them (mask IoU); else empty
   std::optional<SE3> T_w_c_gt;
 
   int width() const { return rgb.cols; }
@@ -36,6 +40,10 @@ struct ProcessedFrame {
   /// Deep copy (the cv::Mat members of a copy-constructed frame share pixels).
   ProcessedFrame clone() const;
 };
+
+/// The camera of an image resized to w x h (pixel centres kept consistent, as
+/// PinholeCamera::scaled); no distortion.
+PinholeCamera resized_camera(const PinholeCamera& in, int w, int h);
 
 /// Downscales (colour: area average; depth: per block, the mean of the valid samples when they lie
 /// on one surface, else the nearest one, so depth is never blended across edges; weight 0 where

@@ -1,5 +1,7 @@
 #pragma once
-// A keyframe: a processed frame (owned, deep-copied) with the pose tracking gave it.
+// A keyframe: a processed frame (owned, deep-copied) with the pose tracking gave it, the opacity
+// of the render tracking made for it, and the decoupled masks the mapper derives
+// (dynamic_masks.hpp): frame.weight is the semantic prior M'_sem.
 
 #include <cstdint>
 #include <memory>
@@ -7,6 +9,7 @@
 #include "core/frame/processed_frame.hpp"
 #include "core/geometry/se3.hpp"
 #include "core/map/gaussian_map.hpp"
+#include "core/masking/dynamic_masks.hpp"
 
 namespace splatmap {
 
@@ -19,6 +22,14 @@ struct Keyframe {
   /// an earlier segment) or, when it is null, from an empty map.
   bool starts_segment = false;
   std::shared_ptr<const GaussianMap> start_map;
+  /// [H, W] CV_32FC1 opacity of tracking's render at the frame's prediction; empty = none
+  /// (first keyframe, relocalised frames): M_vis = 1.
+  cv::Mat visibility;
+  KeyframeMasks masks;  ///< set by the mapper; empty masks = frame.weight for every stage
+
+  const cv::Mat& expand_mask() const { return masks.expand.empty() ? frame.weight : masks.expand; }
+  const cv::Mat& map_mask() const { return masks.map.empty() ? frame.weight : masks.map; }
+  const cv::Mat& back_mask() const { return masks.back.empty() ? frame.weight : masks.back; }
 };
 
 }  // namespace splatmap

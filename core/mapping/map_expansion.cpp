@@ -32,7 +32,10 @@ bool render_explains(const raster::RenderOutput& r, const float* rgb_obs, float 
 }  // namespace
 
 int64_t expansion_skip_mask(const raster::RenderOutput& render, const ProcessedFrame& frame,
-                            const ExpansionThresholds& thresholds, cv::Mat& skip) {
+                            const cv::Mat& mask, const ExpansionThresholds& thresholds,
+                            cv::Mat& skip) {
+  SPLATMAP_CHECK(mask.type() == CV_32FC1 && mask.size() == frame.rgb.size(),
+                 "expansion_skip_mask: mask differs from the frame");
   SPLATMAP_CHECK(render.width == frame.width() && render.height == frame.height(),
                  "expansion_skip_mask: render and frame sizes differ");
   SPLATMAP_CHECK(render.alpha.size() == static_cast<size_t>(render.width) * render.height,
@@ -42,7 +45,7 @@ int64_t expansion_skip_mask(const raster::RenderOutput& render, const ProcessedF
   for (int y = 0; y < frame.height(); ++y) {
     const float* rgb = frame.rgb.ptr<float>(y);
     const float* depth = frame.depth_m.ptr<float>(y);
-    const float* weight = frame.weight.ptr<float>(y);
+    const float* weight = mask.ptr<float>(y);
     uint8_t* out = skip.ptr<uint8_t>(y);
     for (int x = 0; x < frame.width(); ++x) {
       const int p = y * frame.width() + x;
@@ -95,6 +98,7 @@ void smooth_depth_for_seeding(const cv::Mat& depth_m, double sigma_inv_m, cv::Ma
 int64_t seed_keyframe(const Keyframe& keyframe, const DepthSeedingConfig& seeding,
                       const cv::Mat& skip, GaussianMap& map, double smoothing_inv_m) {
   RgbdFrame f = to_rgbd_frame(keyframe.frame);
+  cv::compare(keyframe.expand_mask(), 0.5, f.mask, cv::CMP_LT);  // M_expand (dynamic_masks.hpp)
   if (smoothing_inv_m > 0.0) {
     cv::Mat smoothed;
     smooth_depth_for_seeding(f.depth_m, smoothing_inv_m, smoothed);
@@ -140,7 +144,7 @@ int64_t seed_missing_depth(const Keyframe& keyframe, const DepthSeedingConfig& s
   int64_t to_seed = 0;
   for (int y = 0; y < f.height(); ++y) {
     const float* depth = f.depth_m.ptr<float>(y);
-    const float* weight = f.weight.ptr<float>(y);
+    const float* weight = keyframe.expand_mask().ptr<float>(y);
     const float* proxy = filled.depth_m.ptr<float>(y);
     uint8_t* out = skip.ptr<uint8_t>(y);
     for (int x = 0; x < f.width(); ++x) {

@@ -25,10 +25,12 @@ struct ExpansionThresholds {
 };
 
 /// skip [H, W] CV_8UC1: 255 where the full-frame `render` of the map at the keyframe pose
-/// explains `frame` (see above), 0 where new Gaussians should be seeded. Returns the number of
-/// pixels left to seed (0-valued pixels with valid depth and weight > 0).
+/// explains `frame` (see above) or `mask` ([H, W] CV_32FC1, M_expand) is 0, 0 where new
+/// Gaussians should be seeded. Returns the number of pixels left to seed (0-valued pixels with
+/// valid depth and mask > 0).
 int64_t expansion_skip_mask(const raster::RenderOutput& render, const ProcessedFrame& frame,
-                            const ExpansionThresholds& thresholds, cv::Mat& skip);
+                            const cv::Mat& mask, const ExpansionThresholds& thresholds,
+                            cv::Mat& skip);
 
 /// Edge-preserving smoothing of a depth image for seeding: a 5x5 bilateral filter on inverse depth
 /// (spatial sigma 2 px, range sigma sigma_inv_m in 1/m) over valid pixels; holes (0) stay holes
@@ -37,7 +39,7 @@ int64_t expansion_skip_mask(const raster::RenderOutput& render, const ProcessedF
 void smooth_depth_for_seeding(const cv::Mat& depth_m, double sigma_inv_m, cv::Mat& out);
 
 /// Seeds Gaussians from the keyframe's depth at its pose where skip is 0 (empty skip = all
-/// pixels); masked pixels (weight < 0.5) never seed. With smoothing_inv_m > 0 the depth is first
+/// pixels); pixels masked in keyframe.expand_mask() (< 0.5) never seed. With smoothing_inv_m > 0 the depth is first
 /// smoothed edge-preservingly (bilateral filter on inverse depth with that range sigma, 1/m), so
 /// seeds do not freeze the sensor's noise into the map. Returns the number added; their
 /// created_frame is the keyframe id.
@@ -46,7 +48,7 @@ int64_t seed_keyframe(const Keyframe& keyframe, const DepthSeedingConfig& seedin
 
 /// Seeds the holes that have no observed depth (sensor shadows, range limits, the border that
 /// depth registration leaves), so the map covers the whole image and renders its colour there:
-/// at pixels without valid depth, with weight > 0, where the render (null = empty map) has
+/// at pixels without valid depth, with expand_mask() > 0, where the render (null = empty map) has
 /// opacity below min_alpha, Gaussians are placed at the depth of the nearest valid pixel of
 /// the same row (rows without valid depth are left alone). Their depth is a guess: the depth
 /// loss never sees them, and a later keyframe that observes the surface re-seeds it (a surface

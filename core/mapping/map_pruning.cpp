@@ -17,7 +17,7 @@ struct FreeSpaceView {
   float fx, fy, cx, cy;
   int width, height;
   const cv::Mat* depth_m;  // [H, W] CV_32FC1, 0 = invalid
-  const cv::Mat* weight;   // [H, W] CV_32FC1, 0 = masked
+  const cv::Mat* weight;   // [H, W] CV_32FC1 M_map, 0 = masked
 };
 
 FreeSpaceView make_view(const Keyframe& kf) {
@@ -32,7 +32,7 @@ FreeSpaceView make_view(const Keyframe& kf) {
           kf.frame.width(),
           kf.frame.height(),
           &kf.frame.depth_m,
-          &kf.frame.weight};
+          &kf.map_mask()};
 }
 
 /// True when `p_w` lies in observed free space of `view` (see the header).

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <limits>
 
 #include "core/common/timing.hpp"
 #include "core/mapping/gaussian_adam.hpp"
@@ -48,23 +49,35 @@ struct Mapper::Optimizer {
   std::vector<uint8_t> keep;       // [N] pruning scratch
   std::vector<uint32_t> votes;     // [N] pruning scratch
   cv::Mat skip;                    // [H, W] expansion skip mask
+  // Backtracking scratch.
+  raster::RenderGradients back_grads;
+  std::vector<size_t> history_ids;  // K_rand of this keyframe
+  size_t history_next = 0;          // the next of history_ids to use
+  std::vector<int32_t> history_pixels;  // strided subset of a history view
+  int history_phase = 0;
+  ProcessedFrame history_frame;
   int pixel_phase = 0;             // phase of the next strided optimisation render
   double mean_iteration_ms = 0.0;  // estimate from earlier calls, 0 = none yet
   double forward_ms = 0.0;         // last full forward render time (expansion)
 };
 
 Mapper::Mapper(const MapperConfig& config, const raster::RasterConfig& raster,
-               const MapBudgetConfig& budget, const CompactionConfig& compaction)
+               const MapBudgetConfig& budget, const CompactionConfig& compaction,
+               const MaskingConfig& masking, double tau_track)
     : config_(config),
       budget_(budget),
       compaction_(compaction),
+      masking_(masking),
+      tau_track_(tau_track),
       num_threads_(raster.num_threads),
       raster_(std::make_unique<raster::Rasterizer>(raster)),
       adam_(std::make_unique<Optimizer>()),
+      history_(masking.enabled ? masking.history_size : 0, config.seed + 1),
       rng_(config.seed) {
   SPLATMAP_CHECK(!config.validate().has_value(), "MapperConfig does not validate");
   SPLATMAP_CHECK(!budget.validate().has_value(), "MapBudgetConfig does not validate");
   SPLATMAP_CHECK(!compaction.validate().has_value(), "CompactionConfig does not validate");
+  SPLATMAP_CHECK(!masking.validate().has_value(), "MaskingConfig does not validate");
 }
 
 Mapper::~Mapper() = default;
@@ -77,11 +90,31 @@ MappingResult Mapper::add_keyframe(Keyframe keyframe, const std::function<void()
                      f.weight.size() == f.rgb.size() && f.camera.width == f.width() &&
                      f.camera.height == f.height(),
                  "Mapper::add_keyframe: keyframe images or camera inconsistent");
+  backtrack_views_ = 0;
+  adam_->history_ids.clear();  // a fresh K_rand for this keyframe
+  {  // the masks, against the window before this keyframe joins it
+    std::vector<DepthView> refs;
+    refs.reserve(window_.size());
+    for (const Keyframe& w : window_) refs.push_back({&w.frame, w.T_w_c});
+    make_keyframe_masks(keyframe.frame, keyframe.T_w_c, keyframe.visibility, refs, tau_track_,
+                        masking_, keyframe.masks);
+  }
+  MappingResult result;
+  result.masked_fraction = keyframe.masks.masked_fraction;
+  result.geometric_dynamic_fraction = keyframe.masks.geometric_dynamic_fraction;
+  result.breaker_tripped = keyframe.masks.breaker_tripped;
+  result.mask_iou = keyframe.frame.reference_mask.empty()
+                        ? std::numeric_limits<double>::quiet_NaN()
+                        : dynamic_iou(keyframe.expand_mask(), keyframe.frame.reference_mask);
+  keyframe.visibility.release();  // used up
   window_.push_back(std::move(keyframe));
-  while (static_cast<int>(window_.size()) > config_.window_size) window_.pop_front();
+  while (static_cast<int>(window_.size()) > config_.window_size) {
+    const Keyframe& old = window_.front();
+    history_.offer(old.id, old.frame, old.T_w_c, old.back_mask());
+    window_.pop_front();
+  }
   const Keyframe& kf = window_.back();
 
-  MappingResult result;
   result.cap = gaussian_cap();
   const bool compacting = result.cap > 0 && compaction_.method != CompactionMethod::kNone;
   if (compacting && static_cast<double>(map_.size()) >= budget_.high_water * result.cap) {
@@ -100,6 +133,7 @@ MappingResult Mapper::add_keyframe(Keyframe keyframe, const std::function<void()
   result.removed = prune();
   result.map_size = static_cast<int64_t>(map_.size());
   result.memory = memory();
+  result.backtrack_views = backtrack_views_;
   if (!map_.empty()) {  // the largest rasterizer bytes per Gaussian seen (gaussian_cap())
     raster_bytes_per_gaussian_ =
         std::max(raster_bytes_per_gaussian_,
@@ -203,16 +237,19 @@ MapMemory Mapper::memory() const {
   m.rasterizers = static_cast<int64_t>(2 * raster_->workspace_bytes());
   for (const Keyframe& kf : window_) {
     for (const cv::Mat* mat :
-         {&kf.frame.rgb, &kf.frame.gray, &kf.frame.depth_m, &kf.frame.weight}) {
+         {&kf.frame.rgb, &kf.frame.gray, &kf.frame.depth_m, &kf.frame.weight,
+          &kf.frame.reference_mask, &kf.masks.expand, &kf.masks.map, &kf.masks.back}) {
       m.keyframes += static_cast<int64_t>(mat->total() * mat->elemSize());
     }
   }
+  m.keyframes += history_.bytes();
   return m;
 }
 
 void Mapper::restore(GaussianMap map) {
   map_ = std::move(map);
   window_.clear();
+  history_.clear();  // its poses belong to the previous map
   adam_->adam.resize(0);  // compact() and expansion grow it again as Gaussians are optimised
 }
 
@@ -265,7 +302,8 @@ double Mapper::optimise_step(const Keyframe& kf, StepMode mode) {
   opt.v_alpha.assign(num_pixels, 0.0f);
   const ImageLossWeights weights{static_cast<float>(config_.color_weight),
                                  static_cast<float>(config_.depth_weight)};
-  const double image = image_loss(render, kf.frame, subset.pixel_ids, weights, opt.v_color.data(),
+  const double image = image_loss(render, kf.frame, kf.map_mask(), subset.pixel_ids, weights,
+                                  opt.v_color.data(),
                                   opt.v_depth.data(), opt.v_alpha.data());
   if (mode != StepMode::kApply) {
     if (mode == StepMode::kStats) update_stats(render);
@@ -274,6 +312,7 @@ double Mapper::optimise_step(const Keyframe& kf, StepMode mode) {
   opt.active.assign(render.visible.begin(), render.visible.end());
   raster_->backward({opt.v_color.data(), opt.v_depth.data(), opt.v_alpha.data()}, opt.grads, true,
                     false);
+  backtrack();
   const double iso =
       isotropy_loss(map_, opt.active, config_.isotropy_weight, &opt.grads.v_log_scales);
   const AdamRates rates{
@@ -283,6 +322,56 @@ double Mapper::optimise_step(const Keyframe& kf, StepMode mode) {
   opt.adam.resize(map_.size());
   opt.adam.step(opt.grads, opt.active, rates, num_threads_, map_);
   return image + iso;
+}
+
+void Mapper::backtrack() {
+  Optimizer& opt = *adam_;
+  if (masking_.backtrack_keyframes == 0 || masking_.backtrack_weight == 0.0 || history_.size() == 0) {
+    return;
+  }
+  // One history view per step, from the K_rand drawn for this keyframe in turn (header).
+  const float s = static_cast<float>(masking_.backtrack_weight * masking_.backtrack_keyframes /
+                                     config_.window_size);
+  const ImageLossWeights weights{static_cast<float>(config_.color_weight) * s,
+                                 static_cast<float>(config_.depth_weight) * s};
+  if (opt.history_ids.empty() || opt.history_next >= opt.history_ids.size()) {
+    history_.sample(masking_.backtrack_keyframes, opt.history_ids);
+    opt.history_next = 0;
+  }
+  raster::RenderGradients& g = opt.grads;
+  const raster::RenderGradients& b = opt.back_grads;
+  {
+    const size_t i = opt.history_ids[opt.history_next++];
+    SE3 T_w_c;
+    history_.load(i, opt.history_frame, &T_w_c);
+    const raster::RenderView view{opt.history_frame.camera, T_w_c.inverse(),
+                                  Eigen::Vector3f::Zero()};
+    raster::RenderSubset subset;
+    if (masking_.backtrack_pixel_stride > 1) {
+      strided_grid(opt.history_frame.width(), opt.history_frame.height(),
+                   masking_.backtrack_pixel_stride, opt.history_phase++, opt.history_pixels);
+      subset.pixel_ids = opt.history_pixels;
+    }
+    const raster::RenderOutput& render = raster_->forward(map_, view, subset);
+    const size_t n = static_cast<size_t>(render.width) * render.height;
+    opt.v_color.assign(3 * n, 0.0f);
+    opt.v_depth.assign(n, 0.0f);
+    opt.v_alpha.assign(n, 0.0f);
+    image_loss(render, opt.history_frame, opt.history_frame.weight, subset.pixel_ids, weights,
+               opt.v_color.data(), opt.v_depth.data(), opt.v_alpha.data());
+    raster_->backward({opt.v_color.data(), opt.v_depth.data(), opt.v_alpha.data()},
+                      opt.back_grads, true, false);
+    // Accumulate: the rasterizer's backward overwrites its output.
+    for (size_t k = 0; k < g.v_means.size(); ++k) g.v_means[k] += b.v_means[k];
+    for (size_t k = 0; k < g.v_log_scales.size(); ++k) g.v_log_scales[k] += b.v_log_scales[k];
+    for (size_t k = 0; k < g.v_quats.size(); ++k) g.v_quats[k] += b.v_quats[k];
+    for (size_t k = 0; k < g.v_opacity_logits.size(); ++k) {
+      g.v_opacity_logits[k] += b.v_opacity_logits[k];
+    }
+    for (size_t k = 0; k < g.v_sh_dc.size(); ++k) g.v_sh_dc[k] += b.v_sh_dc[k];
+    for (size_t k = 0; k < opt.active.size(); ++k) opt.active[k] |= render.visible[k];
+    ++backtrack_views_;
+  }
 }
 
 void Mapper::update_stats(const raster::RenderOutput& render) {
@@ -324,7 +413,9 @@ int64_t Mapper::expand(const Keyframe& kf) {
     // Missing-depth holes first: seeding appends to the map, the render stays valid.
     const int64_t filled =
         config_.seed_missing_depth ? seed_missing_depth(kf, seeding, &render, min_alpha, map_) : 0;
-    if (expansion_skip_mask(render, kf.frame, thresholds, adam_->skip) == 0) return filled;
+    if (expansion_skip_mask(render, kf.frame, kf.expand_mask(), thresholds, adam_->skip) == 0) {
+      return filled;
+    }
     return filled + seed_keyframe(kf, seeding, adam_->skip, map_, config_.seed_smoothing_inv_m);
   }
 }

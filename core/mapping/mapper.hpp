@@ -12,8 +12,18 @@
 //      mapping_loss.hpp, optimiser in gaussian_adam.hpp (sparse, per-Gaussian bias correction);
 //   4. delete transparent, oversized and floating Gaussians (floaters: in front of the observed
 //      surface in a window keyframe, i.e. in observed free space).
-// The first keyframe initialises the map. Per-pixel weights of the keyframe (0 = masked)
-// multiply every loss term and masked pixels never seed Gaussians. Map statistics (times_seen,
+// The first keyframe initialises the map. Dynamic masking (dynamic_masks.hpp): each new keyframe
+// gets M_expand, M_map and M_back from its prior, tracking's opacity and the window; M_expand
+// limits seeding, M_map weights its mapping loss and its free-space votes. Stochastic
+// backtracking (keyframe_history.hpp): keyframes leaving the window join a small history; each
+// keyframe draws K_rand (masking.backtrack_keyframes) of them. Eq. 15 sums, every iteration,
+// the |W| window views and the |K_rand| history views weighted lambda_back. On a CPU one view
+// costs about the whole per-keyframe budget, so each step here takes one window view (as
+// before) and one history view, the next of K_rand in turn, weighted
+// lambda_back |K_rand| / |W| by its M_back: the same window : history weight as the paper's
+// iteration, in expectation. Rendering all of K_rand in every step left 0 iterations on most
+// keyframes here (median; the budget is 250 ms). The history view renders every
+// backtrack_pixel_stride-th pixel; gradients of both views are summed before one Adam step. Map statistics (times_seen,
 // contribution_sum, max_radius_px) are updated once per keyframe, from the render that measures
 // loss_last (the optimisation pixel subset when pixel_stride > 1).
 // Memory cap (map_budget.hpp): before expansion, when the map is at map_budget.high_water of its
@@ -38,6 +48,8 @@
 #include "core/map/gaussian_map.hpp"
 #include "core/mapping/keyframe.hpp"
 #include "core/mapping/map_budget.hpp"
+#include "core/masking/keyframe_history.hpp"
+#include "core/masking/masking_config.hpp"
 #include "core/raster/rasterizer.hpp"
 
 namespace splatmap {
@@ -104,6 +116,12 @@ struct MappingResult {
   int64_t throttled = 0;                   ///< Gaussians expansion did not add because of the cap
   std::vector<CompactionRun> compactions;  ///< the compaction runs of this keyframe
   MapMemory memory;                        ///< bytes that grow with the map, after this keyframe
+  // Masking of this keyframe (dynamic_masks.hpp).
+  double masked_fraction = 0.0;             ///< valid-depth pixels with M_map = 0
+  double geometric_dynamic_fraction = 0.0;  ///< r_dyn of M_geo
+  bool breaker_tripped = false;             ///< the circuit breaker dropped M_geo
+  double mask_iou = 0.0;  ///< dynamic IoU of M_expand vs frame.reference_mask (NaN: none)
+  int backtrack_views = 0;  ///< history views rendered by this keyframe's optimisation
   double time_ms = 0.0;                    ///< wall time of this call
 };
 
@@ -111,8 +129,11 @@ class Mapper {
  public:
   /// `raster` is used for every render; its thread count is the mapping thread count.
   /// Configs must validate (checked).
+  /// `tau_track` (tracking.model_min_alpha) is the tracking mask's visibility threshold, used
+  /// for every stage without decoupling.
   Mapper(const MapperConfig& config, const raster::RasterConfig& raster,
-         const MapBudgetConfig& budget = {}, const CompactionConfig& compaction = {});
+         const MapBudgetConfig& budget = {}, const CompactionConfig& compaction = {},
+         const MaskingConfig& masking = {}, double tau_track = 0.5);
   ~Mapper();
 
   /// Steps 1-4 above for a new keyframe. Returns what was done. `on_expanded`, if set, is
@@ -144,6 +165,7 @@ class Mapper {
 
   const GaussianMap& map() const { return map_; }
   const std::deque<Keyframe>& window() const { return window_; }
+  const KeyframeHistory& history() const { return history_; }
 
  private:
   struct Optimizer;  // Adam state, one moment pair per parameter array, and per-step buffers
@@ -166,15 +188,21 @@ class Mapper {
               bool newest_first, double* first_loss);
   const Keyframe& pick_keyframe(int iteration, bool newest_first);
   void update_stats(const raster::RenderOutput& render);
+  /// Adds the gradients of masking.backtrack_keyframes history views to the step's (header).
+  void backtrack();
 
   MapperConfig config_;
   MapBudgetConfig budget_;
   CompactionConfig compaction_;
+  MaskingConfig masking_;
+  double tau_track_ = 0.5;
   int num_threads_ = 1;  // from the RasterConfig
   GaussianMap map_;
   std::unique_ptr<raster::Rasterizer> raster_;
   std::unique_ptr<Optimizer> adam_;
   std::deque<Keyframe> window_;
+  KeyframeHistory history_;
+  int backtrack_views_ = 0;  // history views rendered since add_keyframe() began
   double raster_bytes_per_gaussian_ = 0.0;  // largest measured (gaussian_cap())
   std::mt19937 rng_;
   const std::atomic<bool>* interrupt_ = nullptr;

@@ -42,16 +42,18 @@ inline double pixel_loss(const raster::RenderOutput& r, const float* rgb, const 
 }  // namespace
 
 double image_loss(const raster::RenderOutput& render, const ProcessedFrame& frame,
-                  std::span<const int32_t> pixel_ids, const ImageLossWeights& weights,
-                  float* v_color, float* v_depth, float* v_alpha) {
+                  const cv::Mat& mask, std::span<const int32_t> pixel_ids,
+                  const ImageLossWeights& weights, float* v_color, float* v_depth,
+                  float* v_alpha) {
   SPLATMAP_CHECK(render.width == frame.width() && render.height == frame.height(),
                  "image_loss: render and frame sizes differ");
   SPLATMAP_CHECK(
-      frame.rgb.isContinuous() && frame.depth_m.isContinuous() && frame.weight.isContinuous(),
-      "image_loss: frame images must be continuous");
+      frame.rgb.isContinuous() && frame.depth_m.isContinuous() && mask.isContinuous() &&
+          mask.type() == CV_32FC1 && mask.size() == frame.rgb.size(),
+      "image_loss: frame images and mask must be continuous, the mask CV_32FC1 of frame size");
   const float* rgb = frame.rgb.ptr<float>();
   const float* depth = frame.depth_m.ptr<float>();
-  const float* weight = frame.weight.ptr<float>();
+  const float* weight = mask.ptr<float>();
   const int32_t total = render.width * render.height;
   const int32_t count = pixel_ids.empty() ? total : static_cast<int32_t>(pixel_ids.size());
   if (count == 0) return 0.0;

@@ -2,7 +2,7 @@
 // Mapping loss terms and their gradients (GS-SLAM mapping objective):
 //   L_img = 1/P sum_u w(u) [ color_weight * 1/3 sum_c |C_c(u) - C*_c(u)|
 //                            + depth_weight * [D*(u) valid] |D(u) - O(u) D*(u)| ]
-// over the P rendered pixels u (w = keyframe weight mask, C/D/O the render's colour,
+// over the P rendered pixels u (w = the keyframe's mask, M_map or M_back, C/D/O the render's colour,
 // alpha-blended depth and opacity, C*/D* the keyframe). GS-SLAM compares D itself with D*; since
 // D = O * (expected depth D / O), that pulls surfaces behind the observed one wherever O < 1
 // (2 % too far at O = 0.98: measured as drift on the synthetic room). |D - O D*| = O |D/O - D*|
@@ -29,11 +29,13 @@ struct ImageLossWeights {
   float depth = 0.0f;  ///< weight of the depth L1 term, per metre
 };
 
-/// L_img of `render` against `frame` (same size) over `pixel_ids` (empty = all pixels). Writes
+/// L_img of `render` against `frame` (same size) with per-pixel weights `mask` ([H, W] CV_32FC1:
+/// M_map of a window keyframe, M_back of a history one) over `pixel_ids` (empty = all). Writes
 /// dL_img/dC to v_color [H, W, 3], dL_img/dD to v_depth [H, W] and dL_img/dO to v_alpha [H, W] at
 /// those pixels only (the caller zeroes the rest). Returns L_img.
 double image_loss(const raster::RenderOutput& render, const ProcessedFrame& frame,
-                  std::span<const int32_t> pixel_ids, const ImageLossWeights& weights,
+                  const cv::Mat& mask, std::span<const int32_t> pixel_ids,
+                  const ImageLossWeights& weights,
                   float* v_color,   // [H, W, 3]
                   float* v_depth,   // [H, W]
                   float* v_alpha);  // [H, W]

@@ -1,9 +1,11 @@
 #include "core/pipeline/slam_pipeline.hpp"
 
 #include <chrono>
+#include <limits>
 #include <string>
 
 #include "core/common/timing.hpp"
+#include "core/masking/dynamic_masks.hpp"
 
 namespace splatmap {
 namespace {
@@ -24,6 +26,7 @@ Status PipelineConfig::validate() const {
   if (auto e = mapping.validate()) return e;
   if (auto e = map_budget.validate()) return e;
   if (auto e = compaction.validate()) return e;
+  if (auto e = masking.validate()) return e;
   if (auto e = raster.validate()) return e;
   auto bad = [](const std::string& m) { return Error{ErrorCode::kInvalidArgument, m}; };
   if (tracking_threads < 1) {
@@ -35,13 +38,20 @@ Status PipelineConfig::validate() const {
   return std::nullopt;
 }
 
-SlamPipeline::SlamPipeline(const PipelineConfig& config)
+SlamPipeline::SlamPipeline(const PipelineConfig& config, std::unique_ptr<SemanticPrior> prior)
     : config_(config),
+      prior_(std::move(prior)),
       tracker_(config.tracking, with_threads(config.raster, config.tracking_threads)),
       selector_(config.keyframes),
       mapper_(config.mapping, with_threads(config.raster, config.mapping_threads),
-              config.map_budget, config.compaction) {
+              config.map_budget, config.compaction, config.masking,
+              config.tracking.model_min_alpha) {
   SPLATMAP_CHECK(!config.validate(), "SlamPipeline: invalid config");
+  if (!prior_) {
+    Result<std::unique_ptr<SemanticPrior>> made = make_semantic_prior(config.masking);
+    SPLATMAP_CHECK(made.ok(), "SlamPipeline: the semantic prior cannot be made");
+    prior_ = std::move(made.value());
+  }
   mapper_.set_interrupt_flag(&keyframe_waiting_);
 }
 
@@ -53,6 +63,8 @@ FrameResult SlamPipeline::track(const RgbdFrame& frame) {
   out.index = frame.index;
   out.t_s = frame.t_s;
   prepare_frame(frame, config_.processing, frame_);  // masks enter here as frame_.weight
+  apply_semantic_prior(frame, out);
+  visibility_valid_ = false;
   out.timings.prepare_ms = ms_since(t0);
   int map_segment = 0;
   const std::shared_ptr<const GaussianMap> map = tracking_map(&map_segment);
@@ -82,6 +94,7 @@ FrameResult SlamPipeline::track(const RgbdFrame& frame) {
   out.timings.render_ms = tracked.render_ms;
   out.timings.coarse_ms = tracked.coarse_ms;
   out.timings.fine_ms = tracked.fine_ms;
+  visibility_valid_ = tracked.state == TrackingState::kTracking;  // rendered at the prediction
   out.map_size = static_cast<int64_t>(map->size());
   {
     const std::lock_guard<std::mutex> lock(map_mutex_);
@@ -160,8 +173,31 @@ Keyframe SlamPipeline::make_keyframe(const SE3& T_w_c) {
   kf.id = next_keyframe_id_++;
   kf.frame = frame_.clone();
   kf.T_w_c = T_w_c;
+  if (visibility_valid_) kf.visibility = tracker_.model().alpha.clone();
   kf.segment = segment_;
   return kf;
+}
+
+void SlamPipeline::apply_semantic_prior(const RgbdFrame& frame, FrameResult& out) {
+  const MaskingConfig& m = config_.masking;
+  const bool own_masks = !frame.mask.empty();  // frame_.weight holds them now
+  const bool prior_is_own =
+      m.semantic_source() == SemanticSource::kRecording ||
+      m.semantic_source() == SemanticSource::kBus;
+  if (own_masks && !(m.enabled && prior_is_own)) {
+    frame_.weight.copyTo(frame_.reference_mask);  // ground truth for the IoU
+  } else {
+    frame_.reference_mask.release();
+  }
+  if (!m.enabled || !(prior_is_own || prior_)) {
+    frame_.weight.setTo(1.0f);
+  } else if (prior_) {
+    out.prior_failed = prior_->compute(frame_, frame_.weight).has_value();
+  }
+  if (m.enabled) dilate_dynamic(frame_.weight, m.dilation_px, frame_.weight);
+  out.masked_fraction = 1.0 - cv::mean(frame_.weight)[0];
+  out.prior_iou = frame_.reference_mask.empty() ? std::numeric_limits<double>::quiet_NaN()
+                                                : dynamic_iou(frame_.weight, frame_.reference_mask);
 }
 
 std::shared_ptr<const GaussianMap> SlamPipeline::tracking_map(int* segment) const {

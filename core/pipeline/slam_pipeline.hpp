@@ -1,6 +1,7 @@
 #pragma once
 // The SLAM pipeline: a thin orchestrator over the stages, in the order of the paper.
-//   tracking side, one call per frame:  prepare (resolution, weight mask) -> track -> keyframe?
+//   tracking side, one call per frame:  prepare (resolution, semantic prior M'_sem, dilation)
+//                                       -> track -> keyframe?
 //   mapping side, one call per keyframe: expand -> optimise -> prune -> publish the map
 // The two sides may run on two threads owned by the caller (the service): track() and map()
 // are safe to call concurrently; each side must be driven by one thread. Tracking always renders
@@ -30,6 +31,8 @@
 #include "core/frame/rgbd_frame.hpp"
 #include "core/mapping/keyframe.hpp"
 #include "core/mapping/mapper.hpp"
+#include "core/masking/masking_config.hpp"
+#include "core/masking/semantic_prior.hpp"
 #include "core/pipeline/keyframe_selector.hpp"
 #include "core/tracking/tracker.hpp"
 
@@ -42,6 +45,7 @@ struct PipelineConfig {
   MapperConfig mapping;
   MapBudgetConfig map_budget;
   CompactionConfig compaction;
+  MaskingConfig masking;
   raster::RasterConfig raster;  ///< rasterizer settings (its num_threads is not used)
   int tracking_threads = 1;     ///< rasterizer threads of the tracking side (>= 1)
   int mapping_threads = 1;      ///< rasterizer threads of the mapping side (>= 1)
@@ -71,12 +75,18 @@ struct FrameResult {
   int64_t map_size = 0;     ///< Gaussians in the map tracking used
   int64_t map_version = 0;  ///< publication count of that map (0 = none yet)
   int segment = 0;          ///< map segment of the pose (a new one after reinit_after_s lost)
+  double masked_fraction = 0.0;  ///< pixels the semantic prior M'_sem masks (after dilation)
+  double prior_iou = 0.0;  ///< dynamic IoU of M'_sem vs the frame's own mask (NaN: none)
+  bool prior_failed = false;  ///< the semantic prior failed on this frame (all static used)
   StageTimings timings;
 };
 
 class SlamPipeline {
  public:
-  explicit SlamPipeline(const PipelineConfig& config);  // config must validate (checked)
+  /// config must validate (checked). `prior` computes M_sem for masking.semantic onnx / hog;
+  /// null = made from the config (make_semantic_prior, which must then succeed: checked).
+  explicit SlamPipeline(const PipelineConfig& config,
+                        std::unique_ptr<SemanticPrior> prior = nullptr);
   ~SlamPipeline();
 
   /// Tracking side. Until the first keyframe has been mapped, frames initialise (the first one
@@ -117,6 +127,8 @@ class SlamPipeline {
 
  private:
   void publish_map();
+  /// Tracking side: M'_sem of frame_ from `frame`'s mask or the prior, dilated (header).
+  void apply_semantic_prior(const RgbdFrame& frame, FrameResult& out);
   /// Tracking side: the published map and the segment it belongs to.
   std::shared_ptr<const GaussianMap> tracking_map(int* segment) const;
   /// Tracking side: a keyframe of `frame_` at T_w_c in the current segment, with the next id.
@@ -137,6 +149,8 @@ class SlamPipeline {
   PipelineConfig config_;
   // Tracking side.
   ProcessedFrame frame_;
+  std::unique_ptr<SemanticPrior> prior_;
+  bool visibility_valid_ = false;  // the tracker's model was rendered at frame_'s prediction
   Tracker tracker_;
   KeyframeSelector selector_;
   std::vector<SE3> keyframe_poses_;

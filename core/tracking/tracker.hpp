@@ -97,6 +97,9 @@ class Tracker {
                        std::span<const SE3> keyframe_poses);
 
   bool lost() const { return lost_; }
+  /// The map as rendered for the last track() or relocalise() call (its opacity is the
+  /// visibility the masks use, dynamic_masks.hpp).
+  const ModelFrame& model() const { return model_; }
   /// Time of the last accepted pose, seconds.
   double last_good_t_s() const { return t_prev_s_; }
   /// The last accepted pose.

@@ -161,6 +161,21 @@ pipeline:
     kmeans_iterations: 4                        # Lloyd iterations of the kmeans baseline (>= 1)
     max_opacity: 0.99                           # merged opacity is clamped to this, (0, 1)
     seed: 11                                    # random choices (deterministic)
+  masking:
+    enabled: true                               # false: no mask at all (every pixel static, semantic prior ignored)
+    semantic: "recording"                       # M_sem: none, recording, bus, onnx:PATH or hog
+    onnx_threshold: 0.5                         # model output above this = dynamic, (0, 1)
+    dilation_px: 4                              # Eq. 2: square kernel of radius this, processing px (0 = off)
+    tau_map: 0.2                                # Eq. 7/13 visibility: render opacity above this, [0, 1)
+    tau_geo_m: 0.15                             # Eq. 5 depth consistency threshold, metres (> 0)
+    tau_break: 0.5                              # Eq. 7 circuit breaker: geometric mask off above this dynamic fraction, (0, 1]
+    geometric: true                             # Eq. 3-5 geometric mask over the keyframe window
+    visibility: true                            # M_vis in the mapping and backtracking masks
+    decoupled: true                             # false: every stage takes the tracking mask (ablation)
+    backtrack_keyframes: 4                      # |K_rand|, historical keyframes per mapping step (0 = off)
+    backtrack_weight: 1.0                       # lambda_back (Eq. 15), >= 0
+    history_size: 64                            # keyframes kept beyond the window (uniform sample), >= 0
+    history_downscale: 2                        # history images at processing size / this, >= 1
   raster:
     near_m: 0.01                                # Gaussians with camera z below this are culled, metres
     low_pass_px2: 0.3                           # EWA low-pass: added to the 2D covariance diagonal, px^2

@@ -9,8 +9,10 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <filesystem>
+#include <numeric>
 #include <nlohmann/json.hpp>
 
 #include "core/eval/image_metrics.hpp"
@@ -59,7 +61,31 @@ struct RunLog {
   MapMemory peak_memory;
   std::vector<double> compaction_ms, compaction_loss_ratio;
   int64_t compaction_removed = 0, compaction_merged_groups = 0, compaction_merged_members = 0;
+  // Masking (tracking side: prior_*; mapping side, under map_log_mutex: the rest).
+  std::vector<double> prior_masked, prior_iou, keyframe_masked, keyframe_iou;
+  int64_t prior_failures = 0, breaker_trips = 0, backtrack_views = 0;
+  double cumulative_gaussians = 0.0;  // sum over frames of the tracked map's size
 };
+
+double mean_of(const std::vector<double>& v) {
+  return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+}
+
+/// summary.json's "masking" (dynamic_masks.hpp).
+nlohmann::json masking_json(const PipelineConfig& config, const RunLog& log) {
+  auto mean_or_null = [](const std::vector<double>& v) {
+    return v.empty() ? nlohmann::json(nullptr) : nlohmann::json(mean_of(v));
+  };
+  return {{"enabled", config.masking.enabled},
+          {"semantic", config.masking.semantic},
+          {"mean_masked_fraction", mean_of(log.keyframe_masked)},
+          {"breaker_trips", log.breaker_trips},
+          {"mask_iou", mean_or_null(log.keyframe_iou)},
+          {"prior_iou", mean_or_null(log.prior_iou)},
+          {"prior_masked_fraction", mean_of(log.prior_masked)},
+          {"prior_failures", log.prior_failures},
+          {"backtrack_views", log.backtrack_views}};
+}
 
 /// summary.json's "map" and "compaction" (memory cap, map_budget.hpp).
 void add_budget_json(const PipelineConfig& config, const RunLog& log, const GaussianMap& map,
@@ -70,6 +96,7 @@ void add_budget_json(const PipelineConfig& config, const RunLog& log, const Gaus
                     {"cap_gaussians", log.cap_gaussians},
                     {"cap_bytes", config.map_budget.max_bytes},
                     {"throttled", log.throttled},
+                    {"cumulative_gaussians", log.cumulative_gaussians},
                     {"peak_memory_bytes",
                      {{"map_copies", log.peak_memory.map_copies},
                       {"optimizer", log.peak_memory.optimizer},
@@ -95,6 +122,10 @@ void log_mapping(const MappingResult& m, RunLog& log) {
   }
   log.cap_gaussians = m.cap;
   log.throttled += m.throttled;
+  log.keyframe_masked.push_back(m.masked_fraction);
+  if (!std::isnan(m.mask_iou)) log.keyframe_iou.push_back(m.mask_iou);
+  log.breaker_trips += m.breaker_tripped;
+  log.backtrack_views += m.backtrack_views;
   for (const CompactionRun& c : m.compactions) {
     log.compaction_ms.push_back(c.time_ms);
     if (c.loss_before > 0.0) log.compaction_loss_ratio.push_back(c.loss_after / c.loss_before);
@@ -141,6 +172,10 @@ SlamRunner::ResultCallback make_result_callback(const RunOptions& o, RunLog& log
     log.coarse_ms.push_back(r.timings.coarse_ms);
     log.fine_ms.push_back(r.timings.fine_ms);
     log.last_map_size = r.map_size;
+    log.cumulative_gaussians += static_cast<double>(r.map_size);
+    log.prior_masked.push_back(r.masked_fraction);
+    if (!std::isnan(r.prior_iou)) log.prior_iou.push_back(r.prior_iou);
+    log.prior_failures += r.prior_failed;
     log.frames_csv += fmt::format(
         "{},{:.6f},{},{},{},{:.4f},{:.4f},{:.5f},{:.4f},{},{},{},{:.2f}\n", r.index, r.t_s,
         tracking_state_name(r.state), r.segment, r.is_keyframe ? 1 : 0, r.quality.inlier_ratio,
@@ -156,8 +191,8 @@ SlamRunner::ResultCallback make_result_callback(const RunOptions& o, RunLog& log
     // Strided samples sit between the keyframes of a max_interval = eval_every cadence.
     const bool strided = o.eval_every > 0 && r.index % o.eval_every == o.eval_every / 2;
     if (o.eval_every > 0 && (strided || r.is_keyframe) && r.state != TrackingState::kLost) {
-      EvalSample s{cv::Mat(), valid_depth_mask(f.depth_m), f.camera, r.T_w_c, r.is_keyframe,
-                   strided};
+      EvalSample s{cv::Mat(),    valid_depth_mask(f.depth_m), f.camera, r.T_w_c, r.is_keyframe,
+                   strided,      r.t_s,                       f.T_w_c_gt};
       f.rgb.convertTo(s.rgb8, CV_8UC3, 255.0);
       log.samples.push_back(std::move(s));
     }
@@ -279,6 +314,11 @@ int run_slam(const RunOptions& o) {
   nlohmann::json summary = make_summary(o, src.info().name, stats, log, final_map,
                                         pipeline.last_frame(), refine_s, quality);
   add_budget_json(*config, log, final_map, summary);
+  summary["masking"] = masking_json(*config, log);
+  if (o.source.spec == "synthetic" && o.source.synthetic.moving_object) {
+    summary["masking"]["ghost"] = ghost_residue_json(final_map, log.samples, o.source.synthetic,
+                                                     config->processing.width, config->raster);
+  }
   const double fps = summary["fps"].get<double>();
   if (auto e = write_outputs(o, log, final_map, summary)) {
     spdlog::error("{}", e->to_string());
@@ -294,6 +334,12 @@ int run_slam(const RunOptions& o) {
       quality["psnr_db"]["all"].is_null()
           ? "n/a"
           : fmt::format("{:.2f}", quality["psnr_db"]["all"].get<double>()));
+  const auto& ghost = summary["masking"]["ghost"];
+  if (!ghost.is_null() && !ghost["ghost_residue"].is_null()) {
+    spdlog::info("moving person: ghost residue {:.2f} % of its pixels (elsewhere {:.2f} % differ)",
+                 100.0 * ghost["ghost_residue"].get<double>(),
+                 100.0 * ghost["background_differs"].get<double>());
+  }
   spdlog::info("wrote {}/{{trajectory.txt, map.ply, summary.json}}", o.out_dir.string());
   return 0;
 }

@@ -3,12 +3,15 @@
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <numeric>
 #include <string>
 
 #include "core/eval/ate.hpp"
 #include "core/eval/image_metrics.hpp"
+#include "core/frame/processed_frame.hpp"
+#include "drivers/synthetic/synthetic_source.hpp"
 
 namespace splatmap::cli {
 namespace {
@@ -22,6 +25,60 @@ nlohmann::json mean_or_null(const std::vector<double>& v) {
 }
 
 }  // namespace
+
+nlohmann::json ghost_residue_json(const GaussianMap& map, const std::vector<EvalSample>& samples,
+                                  const SyntheticConfig& synthetic, int processing_width,
+                                  const raster::RasterConfig& raster_config) {
+  constexpr float kDiffers = 0.1f;
+  SyntheticConfig with = synthetic, without = synthetic;
+  with.moving_object = true;
+  without.moving_object = false;
+  with.depth_noise = without.depth_noise = false;
+  const SyntheticSource person(with), empty(without);
+  raster::Rasterizer raster(raster_config);
+  ProcessingConfig processing;
+  processing.width = processing_width;
+  RgbdFrame frame;
+  ProcessedFrame clean, masked;
+  int64_t person_px = 0, ghost_px = 0, other_px = 0, other_differs = 0;
+  int used = 0;
+  for (const EvalSample& s : samples) {
+    if (!s.strided || !s.T_w_c_gt) continue;
+    person.render(*s.T_w_c_gt, s.t_s, frame);
+    prepare_frame(frame, processing, masked);  // weight 0 on the person
+    empty.render(*s.T_w_c_gt, s.t_s, frame);
+    prepare_frame(frame, processing, clean);
+    raster::RenderView view;
+    view.camera = clean.camera;
+    view.T_c_w = s.T_w_c.inverse();
+    const raster::RenderOutput& out = raster.forward(map, view);
+    for (int y = 0; y < clean.height(); ++y) {
+      const float* ref = clean.rgb.ptr<float>(y);
+      const float* m = masked.weight.ptr<float>(y);
+      const float* c = out.color.data() + 3 * static_cast<size_t>(y) * clean.width();
+      for (int x = 0; x < clean.width(); ++x) {
+        const float d = (std::abs(c[3 * x] - ref[3 * x]) + std::abs(c[3 * x + 1] - ref[3 * x + 1]) +
+                         std::abs(c[3 * x + 2] - ref[3 * x + 2])) / 3.0f;
+        if (m[x] < 0.5f) {
+          ++person_px;
+          ghost_px += d > kDiffers;
+        } else {
+          ++other_px;
+          other_differs += d > kDiffers;
+        }
+      }
+    }
+    ++used;
+  }
+  if (used == 0) return nullptr;
+  auto frac = [](int64_t a, int64_t b) {
+    return b > 0 ? nlohmann::json(static_cast<double>(a) / static_cast<double>(b)) : nullptr;
+  };
+  return {{"person_pixels", person_px},
+          {"ghost_residue", frac(ghost_px, person_px)},
+          {"background_differs", frac(other_differs, other_px)},
+          {"samples", used}};
+}
 
 nlohmann::json render_quality_json(const GaussianMap& map, const std::vector<EvalSample>& samples,
                                    const raster::RasterConfig& raster_config) {

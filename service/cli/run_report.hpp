@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <vector>
 
 #include "core/geometry/camera.hpp"
@@ -12,6 +13,7 @@
 #include "core/map/gaussian_map.hpp"
 #include "core/raster/rasterizer.hpp"
 #include "core/trajectory/trajectory.hpp"
+#include "drivers/synthetic/synthetic_config.hpp"
 
 namespace splatmap::cli {
 
@@ -23,6 +25,8 @@ struct EvalSample {
   SE3 T_w_c;             ///< estimated pose
   bool keyframe = false;
   bool strided = false;  ///< one of the every-n-th frames (the "all" group)
+  double t_s = 0.0;
+  std::optional<SE3> T_w_c_gt;  ///< ground-truth pose, when the source has one
 };
 
 /// PSNR / SSIM of the map rendered at each sample's pose against its colour (whole image):
@@ -33,6 +37,16 @@ struct EvalSample {
 /// over the pixels with valid observed depth only: "psnr_db_valid_depth", "ssim_valid_depth".
 nlohmann::json render_quality_json(const GaussianMap& map, const std::vector<EvalSample>& samples,
                                    const raster::RasterConfig& raster);
+
+/// Ghost residue of a synthetic run with the moving person (issue 13): the final map rendered at
+/// each strided sample's estimated pose against the person-free scene rendered at its
+/// ground-truth pose, at the processing resolution. A pixel differs when its mean |colour
+/// difference| over the channels exceeds 0.1. {"person_pixels", "ghost_residue" (fraction of the
+/// person's ground-truth pixels that differ), "background_differs" (the same fraction over the
+/// other pixels: the map's error floor), "samples"}; null without samples with ground truth.
+nlohmann::json ghost_residue_json(const GaussianMap& map, const std::vector<EvalSample>& samples,
+                                  const SyntheticConfig& synthetic, int processing_width,
+                                  const raster::RasterConfig& raster);
 
 /// ATE (SE(3)-aligned RMSE etc.) of `estimate` against `ground_truth`, or null.
 nlohmann::json ate_json(const Trajectory& ground_truth, const Trajectory& estimate);

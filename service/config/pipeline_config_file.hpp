@@ -220,6 +220,31 @@ void visit_pipeline_config_fields(C& c, Visitor&& v) {
   v("compaction.max_opacity", c.compaction.max_opacity,
     "merged opacity is clamped to this, (0, 1)");
   v("compaction.seed", c.compaction.seed, "random choices (deterministic)");
+  // MaskingConfig, core/masking/masking_config.hpp
+  v("masking.enabled", c.masking.enabled,
+    "false: no mask at all (every pixel static, semantic prior ignored)");
+  v("masking.semantic", c.masking.semantic, "M_sem: none, recording, bus, onnx:PATH or hog");
+  v("masking.onnx_threshold", c.masking.onnx_threshold,
+    "model output above this = dynamic, (0, 1)");
+  v("masking.dilation_px", c.masking.dilation_px,
+    "Eq. 2: square kernel of radius this, processing px (0 = off)");
+  v("masking.tau_map", c.masking.tau_map,
+    "Eq. 7/13 visibility: render opacity above this, [0, 1)");
+  v("masking.tau_geo_m", c.masking.tau_geo_m, "Eq. 5 depth consistency threshold, metres (> 0)");
+  v("masking.tau_break", c.masking.tau_break,
+    "Eq. 7 circuit breaker: geometric mask off above this dynamic fraction, (0, 1]");
+  v("masking.geometric", c.masking.geometric, "Eq. 3-5 geometric mask over the keyframe window");
+  v("masking.visibility", c.masking.visibility,
+    "M_vis in the mapping and backtracking masks");
+  v("masking.decoupled", c.masking.decoupled,
+    "false: every stage takes the tracking mask (ablation)");
+  v("masking.backtrack_keyframes", c.masking.backtrack_keyframes,
+    "|K_rand|, historical keyframes per mapping step (0 = off)");
+  v("masking.backtrack_weight", c.masking.backtrack_weight, "lambda_back (Eq. 15), >= 0");
+  v("masking.history_size", c.masking.history_size,
+    "keyframes kept beyond the window (uniform sample), >= 0");
+  v("masking.backtrack_pixel_stride", c.masking.backtrack_pixel_stride,
+    "history views render every n-th pixel in x and y (>= 1)");
   // raster::RasterConfig, core/raster/rasterizer.hpp (num_threads: see kUnlistedConfigFields)
   v("raster.near_m", c.raster.near_m, "Gaussians with camera z below this are culled, metres");
   v("raster.low_pass_px2", c.raster.low_pass_px2,

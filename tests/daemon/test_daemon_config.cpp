@@ -94,7 +94,9 @@ std::vector<T> candidates(const T& v) {
             "yuyv",
             "retry",
             "500,500,320,240",
-            "0.1,0,0,0,0,0,1"};
+            "0.1,0,0,0,0,0,1",
+            "onnx:/models/a \"quoted\" # seg.onnx",
+            "hog"};
   } else if constexpr (std::is_same_v<T, std::optional<double>>) {
     return {v ? std::optional<double>() : std::optional<double>(1.0 / 3.0)};
   } else if constexpr (std::is_enum_v<T>) {

@@ -41,6 +41,7 @@ constexpr test::ConfigStructSpec kStructs[] = {
     {"core/mapping/mapper.hpp", "MapperConfig", "pipeline.mapping."},
     {"core/mapping/map_budget.hpp", "MapBudgetConfig", "pipeline.map_budget."},
     {"core/compaction/compaction.hpp", "CompactionConfig", "pipeline.compaction."},
+    {"core/masking/masking_config.hpp", "MaskingConfig", "pipeline.masking."},
     {"core/raster/rasterizer.hpp", "RasterConfig", "pipeline.raster."},
 };
 

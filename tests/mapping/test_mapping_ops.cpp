@@ -153,7 +153,7 @@ TEST(MappingLoss, ImageLossWeightsMasksAndSkipsInvalidDepth) {
   r.alpha = {1.0f, 1.0f, 1.0f};
   const ImageLossWeights w{0.8f, 0.3f};
   std::vector<float> v_color(9, 9.0f), v_depth(3, 9.0f), v_alpha(3, 9.0f);
-  const double loss = image_loss(r, f, {}, w, v_color.data(), v_depth.data(), v_alpha.data());
+  const double loss = image_loss(r, f, f.weight, {}, w, v_color.data(), v_depth.data(), v_alpha.data());
   const double expected = (0.8 * (0.1 + 0.1 + 0.0) / 3.0 + 0.3 * 0.5 + 0.8 * 0.2) / 3.0;
   EXPECT_NEAR(loss, expected, 1e-6);
   EXPECT_NEAR(v_color[0], 0.8f / 3.0f / 3.0f, 1e-7f);
@@ -182,7 +182,7 @@ TEST(MappingLoss, DepthTermIsZeroAtTheObservedDepthWhateverTheOpacity) {
   r.alpha = {0.6f, 0.6f};
   r.depth = {1.2f, 1.26f};  // D / O = 2.0 (right) and 2.1 (10 cm behind)
   std::vector<float> v_color(6), v_depth(2), v_alpha(2);
-  const double loss = image_loss(r, f, {}, ImageLossWeights{0.0f, 1.0f}, v_color.data(),
+  const double loss = image_loss(r, f, f.weight, {}, ImageLossWeights{0.0f, 1.0f}, v_color.data(),
                                  v_depth.data(), v_alpha.data());
   EXPECT_NEAR(loss, 0.6 * 0.1 / 2.0, 1e-6);  // only the second pixel, weighted by O
   EXPECT_EQ(v_depth[0], 0.0f);
@@ -237,7 +237,7 @@ TEST(MapExpansion, SkipMaskSeedsHolesNewSurfacesAndWrongColours) {
   r.color.assign(21, 0.5f);
   for (int k = 0; k < 3; ++k) r.color[6 + k] = 0.0f;  // pixel 2: colour off by 0.5
   cv::Mat skip;
-  const int64_t n = expansion_skip_mask(r, f, ExpansionThresholds{}, skip);
+  const int64_t n = expansion_skip_mask(r, f, f.weight, ExpansionThresholds{}, skip);
   EXPECT_EQ(n, 3);
   const std::vector<uint8_t> expected = {0, 0, 0, 255, 255, 255, 255};
   for (int x = 0; x < 7; ++x) EXPECT_EQ(skip.at<uint8_t>(0, x), expected[x]) << "pixel " << x;

@@ -19,7 +19,7 @@ namespace splatmap {
 namespace {
 
 namespace fs = std::filesystem;
-using Value = std::variant<int, uint32_t, int64_t, bool, float, double>;  // enums as int
+using Value = std::variant<int, uint32_t, int64_t, bool, float, double, std::string>;  // enums as int
 using Fields = std::vector<std::pair<std::string, Value>>;
 
 const fs::path kSourceRoot = (fs::path(SPLATMAP_TEST_SOURCE_DIR) / "..").lexically_normal();
@@ -40,7 +40,15 @@ Fields fields_of(const PipelineConfig& c) {
 std::string value_string(const Value& v) {
   std::ostringstream s;
   s.precision(17);
-  std::visit([&s](auto x) { s << +x; }, v);
+  std::visit(
+      [&s](const auto& x) {
+        if constexpr (std::is_same_v<std::remove_cvref_t<decltype(x)>, std::string>) {
+          s << x;
+        } else {
+          s << +x;
+        }
+      },
+      v);
   return s.str();
 }
 
@@ -95,6 +103,8 @@ template <class T>
 std::vector<T> candidates(T v) {
   if constexpr (std::is_same_v<T, bool>) {
     return {!v};
+  } else if constexpr (std::is_same_v<T, std::string>) {  // masking.semantic
+    return {"onnx:/models/seg net: v2.onnx", "none", "hog", "bus", v};
   } else if constexpr (std::is_enum_v<T>) {
     std::vector<T> others;
     for (const auto& [value, name] : config_enum_names(T{})) {
@@ -127,7 +137,7 @@ TEST(PipelineConfigFile, EveryFieldRoundTripsAtANonDefaultValue) {
       if (k++ != i) return;
       name = n;
       const auto original = field;
-      for (const auto candidate : candidates(original)) {
+      for (const auto& candidate : candidates(original)) {
         field = candidate;
         if (field != original && !c.validate()) return void(changed = true);
       }
@@ -268,6 +278,7 @@ constexpr test::ConfigStructSpec kStructs[] = {
     {"core/mapping/mapper.hpp", "MapperConfig", "mapping."},
     {"core/mapping/map_budget.hpp", "MapBudgetConfig", "map_budget."},
     {"core/compaction/compaction.hpp", "CompactionConfig", "compaction."},
+    {"core/masking/masking_config.hpp", "MaskingConfig", "masking."},
     {"core/raster/rasterizer.hpp", "RasterConfig", "raster."},
     {"core/pipeline/slam_pipeline.hpp", "PipelineConfig", ""},
 };
