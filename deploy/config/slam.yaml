@@ -119,8 +119,8 @@ masking:
   decoupled: true                      # false: every stage takes the tracking mask (ablation)
   backtrack_keyframes: 4               # |K_rand|, historical keyframes per mapping step (0 = off)
   backtrack_weight: 1.0                # lambda_back (Eq. 15), >= 0
-  history_size: 64                     # keyframes kept beyond the window (uniform sample), >= 0
-  history_downscale: 2                 # history images at processing size / this, >= 1
+  history_size: 32                     # keyframes kept beyond the window (uniform sample), >= 0
+  backtrack_pixel_stride: 2            # history views render every n-th pixel in x and y (>= 1)
 
 raster:
   near_m: 0.01                         # Gaussians with camera z below this are culled, metres

@@ -42,6 +42,7 @@ source:
     seed: 1                                     # seed of textures, colours and noise (same seed = same bytes)
     num_threads: 2                              # threads used to render one frame (parallel_for)
     moving_object: false                        # add a person-sized box walking across the room; mask = 255 on it
+    person_approach: false                      # with moving_object: the person walks up to the camera instead and fills most of the view (t 1-9 s)
     depth_noise: false                          # Kinect-like sensor model: axial noise, holes, colour noise
     quantize_disparity: false                   # with depth_noise: round depth to disparity steps
     disparity_baseline_m: 0.075                 # projector-camera baseline for quantisation, metres
@@ -174,8 +175,8 @@ pipeline:
     decoupled: true                             # false: every stage takes the tracking mask (ablation)
     backtrack_keyframes: 4                      # |K_rand|, historical keyframes per mapping step (0 = off)
     backtrack_weight: 1.0                       # lambda_back (Eq. 15), >= 0
-    history_size: 64                            # keyframes kept beyond the window (uniform sample), >= 0
-    history_downscale: 2                        # history images at processing size / this, >= 1
+    history_size: 32                            # keyframes kept beyond the window (uniform sample), >= 0
+    backtrack_pixel_stride: 2                   # history views render every n-th pixel in x and y (>= 1)
   raster:
     near_m: 0.01                                # Gaussians with camera z below this are culled, metres
     low_pass_px2: 0.3                           # EWA low-pass: added to the 2D covariance diagonal, px^2

@@ -1,5 +1,6 @@
 #include "drivers/synthetic/motion.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <numbers>
@@ -75,6 +76,20 @@ SE3 camera_pose_at(double t_s) {
   phi_c.z() += kRollBiasRad + kRollSwayRad * std::sin(kTwoPi * t_s / kRollPeriodS);
   const Eigen::Quaterniond q_w_c = Eigen::Quaterniond(R_w_look) * so3_exp(phi_c);
   return SE3(q_w_c.normalized(), p_w);
+}
+
+Eigen::Vector3d person_approach_offset_at(double t_s, const Eigen::Vector3d& rest_w) {
+  constexpr double kInFrontM = 0.55;
+  auto smooth = [](double x) {
+    x = std::clamp(x, 0.0, 1.0);
+    return x * x * (3.0 - 2.0 * x);
+  };
+  const double s = t_s < 5.5 ? smooth((t_s - 1.0) / 3.0) : 1.0 - smooth((t_s - 7.0) / 2.0);
+  const SE3 T_w_c = camera_pose_at(t_s);
+  const Eigen::Vector3d forward = T_w_c.rotation_matrix().col(2);
+  Eigen::Vector3d target = T_w_c.translation() + kInFrontM * forward;
+  target.z() = rest_w.z();
+  return s * (target - rest_w);
 }
 
 Eigen::Vector3d person_offset_at(double t_s) {

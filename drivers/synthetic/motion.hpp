@@ -18,4 +18,9 @@ SE3 camera_pose_at(double t_s);
 /// up to about 1 m/s, crossing the camera's view around t_s = 5 s.
 Eigen::Vector3d person_offset_at(double t_s);
 
+/// The walk-up path instead: from `rest_w` (the person's rest centre) the person walks up to
+/// 0.55 m in front of the camera (t_s 1-4 s), stays there as the camera moves (4-7 s), walks
+/// back (7-9 s). Displacement from rest_w; the person stays upright (z unchanged).
+Eigen::Vector3d person_approach_offset_at(double t_s, const Eigen::Vector3d& rest_w);
+
 }  // namespace splatmap::synthetic

@@ -18,6 +18,8 @@ struct SyntheticConfig {
   uint64_t seed = 1;      ///< seed of textures, colours and noise (same seed = same bytes)
   int num_threads = 2;    ///< threads used to render one frame (parallel_for)
   bool moving_object = false;  ///< add a person-sized box walking across the room; mask = 255 on it
+  bool person_approach = false;  ///< with moving_object: the person walks up to the camera
+                                 ///< instead and fills most of the view (t 1-9 s)
 
   bool depth_noise = false;         ///< Kinect-like sensor model: axial noise, holes, colour noise
   bool quantize_disparity = false;  ///< with depth_noise: round depth to disparity steps

@@ -51,7 +51,7 @@ void SyntheticSource::render_frame(const SE3& T_w_c, double t_s, RgbdFrame& out,
   extras.cos_incidence = cos_incidence;
   std::optional<Eigen::Vector3d> person_offset_w;
   if (config_.moving_object) {
-    person_offset_w = synthetic::person_offset_at(t_s);
+    person_offset_w = person_center_at(t_s) - scene_.person.center_w;
     extras.mask = &out.mask;
   } else {
     out.mask.release();
@@ -65,7 +65,9 @@ void SyntheticSource::render_frame(const SE3& T_w_c, double t_s, RgbdFrame& out,
 SE3 SyntheticSource::pose_at(double t_s) { return synthetic::camera_pose_at(t_s); }
 
 Eigen::Vector3d SyntheticSource::person_center_at(double t_s) const {
-  return scene_.person.center_w + synthetic::person_offset_at(t_s);
+  const Eigen::Vector3d& rest = scene_.person.center_w;
+  return rest + (config_.person_approach ? synthetic::person_approach_offset_at(t_s, rest)
+                                         : synthetic::person_offset_at(t_s));
 }
 
 }  // namespace splatmap

@@ -11,6 +11,10 @@ void add_source_options(CLI::App& cmd, SourceConfig& c) {
       ->capture_default_str();
   cmd.add_option("--seed", c.synthetic.seed, "synthetic: seed")->capture_default_str();
   cmd.add_flag("--moving-object", c.synthetic.moving_object, "synthetic: add a walking person");
+  cmd.add_flag_callback(
+      "--person-approach",
+      [&c] { c.synthetic.moving_object = c.synthetic.person_approach = true; },
+      "synthetic: the person walks up to the camera (implies --moving-object)");
   cmd.add_flag("--depth-noise", c.synthetic.depth_noise, "synthetic: Kinect-like noise and holes");
   cmd.add_option("--threads", c.synthetic.num_threads, "synthetic: render threads")
       ->capture_default_str();

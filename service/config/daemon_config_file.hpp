@@ -114,6 +114,9 @@ void visit_daemon_config_fields(C& c, Visitor&& v) {
   synthetic("num_threads", s.num_threads, "threads used to render one frame (parallel_for)");
   synthetic("moving_object", s.moving_object,
             "add a person-sized box walking across the room; mask = 255 on it");
+  synthetic("person_approach", s.person_approach,
+            "with moving_object: the person walks up to the camera instead and fills most of the "
+            "view (t 1-9 s)");
   synthetic("depth_noise", s.depth_noise,
             "Kinect-like sensor model: axial noise, holes, colour noise");
   synthetic("quantize_disparity", s.quantize_disparity,
