@@ -60,6 +60,7 @@ add_executable(splatmap
   cli/record_command.cpp
   cli/compact_command.cpp
   cli/render_command.cpp
+  cli/run_plot.cpp
   cli/run_report.cpp
   cli/source_options.cpp
 )

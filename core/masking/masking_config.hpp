@@ -14,15 +14,14 @@ namespace splatmap {
 /// Where the semantic prior M_sem comes from.
 enum class SemanticSource : uint8_t {
   kNone,       ///< no prior: M_sem = 1 (the geometric and visibility masks still apply)
-  kRecording,  ///< the frame's own mask (a recording's mask/ folder or log field, or the bus)
-  kBus,        ///< masks published on the bus, matched by timestamp (the daemon fills the frame)
+  kRecording,  ///< the frame's own mask (a recording's mask/ folder, the LCM log's mask field)
   kOnnx,       ///< an ONNX segmentation model through OpenCV DNN (semantic_prior.hpp)
   kHog,        ///< OpenCV's HOG people detector, boxes as coarse masks (no model file)
 };
 
 struct MaskingConfig {
   bool enabled = true;  ///< false: no mask at all (every pixel static, semantic prior ignored)
-  std::string semantic = "recording";  ///< M_sem: none, recording, bus, onnx:PATH or hog
+  std::string semantic = "recording";  ///< M_sem: none, recording, onnx:PATH or hog
   double onnx_threshold = 0.5;  ///< model output above this = dynamic, (0, 1)
   int dilation_px = 4;          ///< Eq. 2: square kernel of radius this, processing px (0 = off)
   double tau_map = 0.2;         ///< Eq. 7/13 visibility: render opacity above this, [0, 1)

@@ -112,7 +112,6 @@ Result<std::unique_ptr<SemanticPrior>> make_semantic_prior(const MaskingConfig& 
     }
     case SemanticSource::kNone:
     case SemanticSource::kRecording:
-    case SemanticSource::kBus:
       break;
   }
   return std::unique_ptr<SemanticPrior>();

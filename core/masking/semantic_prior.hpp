@@ -1,7 +1,7 @@
 #pragma once
 // Built-in semantic priors M_sem computed from the frame itself (masking_config.hpp): an ONNX
 // segmentation model through OpenCV DNN, or OpenCV's HOG people detector. The other sources
-// (recording, bus) arrive as the frame's own mask and need no code here.
+// (recording) arrive as the frame's own mask and need no code here.
 //
 // ONNX contract: input 1 x 3 x H x W float RGB in [0, 1] at the processing resolution; output
 // 1 x 1 x h x w (or 1 x h x w) per-pixel probability that the pixel is dynamic, resized to
@@ -27,7 +27,7 @@ class SemanticPrior {
   virtual const char* name() const = 0;
 };
 
-/// The prior of config.semantic: null for none, recording and bus. Fails when the ONNX model
+/// The prior of config.semantic: null for none and recording. Fails when the ONNX model
 /// cannot be loaded (the message names masking.semantic and the file).
 Result<std::unique_ptr<SemanticPrior>> make_semantic_prior(const MaskingConfig& config);
 

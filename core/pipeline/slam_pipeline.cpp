@@ -181,9 +181,7 @@ Keyframe SlamPipeline::make_keyframe(const SE3& T_w_c) {
 void SlamPipeline::apply_semantic_prior(const RgbdFrame& frame, FrameResult& out) {
   const MaskingConfig& m = config_.masking;
   const bool own_masks = !frame.mask.empty();  // frame_.weight holds them now
-  const bool prior_is_own =
-      m.semantic_source() == SemanticSource::kRecording ||
-      m.semantic_source() == SemanticSource::kBus;
+  const bool prior_is_own = m.semantic_source() == SemanticSource::kRecording;
   if (own_masks && !(m.enabled && prior_is_own)) {
     frame_.weight.copyTo(frame_.reference_mask);  // ground truth for the IoU
   } else {

@@ -1,9 +1,9 @@
 // `splatmap run`: the SLAM pipeline over any source, offline or paced. Writes DIR/trajectory.txt
 // (TUM format, estimated camera-to-world poses), DIR/map.ply (3DGS PLY), DIR/groundtruth.txt
 // (when the source has it), DIR/frames.csv (one line per frame: state, tracking quality, map
-// size, time) and DIR/summary.json (ATE, render quality of the final map at the
-// estimated poses of every n-th frame with and without keyframes, frames/s, per-stage times,
-// map size, peak RSS). SIGINT/SIGTERM stop the run and still write everything.
+// size, time), DIR/report.png (run_plot.hpp) and DIR/summary.json (ATE, render quality of the
+// final map at the estimated poses of every n-th frame with and without keyframes, frames/s,
+// per-stage times, map size, peak RSS, masking). SIGINT/SIGTERM stop the run and still write everything.
 
 #include <spdlog/spdlog.h>
 
@@ -20,6 +20,7 @@
 #include "drivers/source_factory.hpp"
 #include "service/bus/lcmlog_source.hpp"
 #include "service/cli/commands.hpp"
+#include "service/cli/run_plot.hpp"
 #include "service/cli/run_report.hpp"
 #include "service/cli/source_options.hpp"
 #include "service/config/pipeline_config_file.hpp"
@@ -65,6 +66,7 @@ struct RunLog {
   std::vector<double> prior_masked, prior_iou, keyframe_masked, keyframe_iou;
   int64_t prior_failures = 0, breaker_trips = 0, backtrack_views = 0;
   double cumulative_gaussians = 0.0;  // sum over frames of the tracked map's size
+  std::vector<StateMark> states;       // report.png
 };
 
 double mean_of(const std::vector<double>& v) {
@@ -173,6 +175,7 @@ SlamRunner::ResultCallback make_result_callback(const RunOptions& o, RunLog& log
     log.fine_ms.push_back(r.timings.fine_ms);
     log.last_map_size = r.map_size;
     log.cumulative_gaussians += static_cast<double>(r.map_size);
+    log.states.push_back({r.t_s, r.state});
     log.prior_masked.push_back(r.masked_fraction);
     if (!std::isnan(r.prior_iou)) log.prior_iou.push_back(r.prior_iou);
     log.prior_failures += r.prior_failed;
@@ -191,9 +194,16 @@ SlamRunner::ResultCallback make_result_callback(const RunOptions& o, RunLog& log
     // Strided samples sit between the keyframes of a max_interval = eval_every cadence.
     const bool strided = o.eval_every > 0 && r.index % o.eval_every == o.eval_every / 2;
     if (o.eval_every > 0 && (strided || r.is_keyframe) && r.state != TrackingState::kLost) {
-      EvalSample s{cv::Mat(),    valid_depth_mask(f.depth_m), f.camera, r.T_w_c, r.is_keyframe,
-                   strided,      r.t_s,                       f.T_w_c_gt};
+      EvalSample s;
+      s.depth_valid = valid_depth_mask(f.depth_m);
+      s.camera = f.camera;
+      s.T_w_c = r.T_w_c;
+      s.keyframe = r.is_keyframe;
+      s.strided = strided;
+      s.t_s = r.t_s;
+      s.T_w_c_gt = f.T_w_c_gt;
       f.rgb.convertTo(s.rgb8, CV_8UC3, 255.0);
+      f.weight.convertTo(s.static_mask8, CV_8UC1, 255.0);
       log.samples.push_back(std::move(s));
     }
     const auto now = std::chrono::steady_clock::now();
@@ -208,7 +218,7 @@ SlamRunner::ResultCallback make_result_callback(const RunOptions& o, RunLog& log
 }
 
 Status write_outputs(const RunOptions& o, const RunLog& log, const GaussianMap& map,
-                     const nlohmann::json& summary) {
+                     const raster::RasterConfig& raster, const nlohmann::json& summary) {
   std::error_code ec;
   std::filesystem::create_directories(o.out_dir, ec);
   if (auto e = write_tum_trajectory_file(o.out_dir / "trajectory.txt", log.estimate)) return e;
@@ -219,6 +229,10 @@ Status write_outputs(const RunOptions& o, const RunLog& log, const GaussianMap& 
   }
   if (auto e = write_ply_file(o.out_dir / "map.ply", map)) return e;
   if (auto e = write_file_atomic(o.out_dir / "frames.csv", log.frames_csv)) return e;
+  if (auto e = write_run_report_png(o.out_dir / "report.png", log.ground_truth, log.estimate,
+                                    log.states, log.samples, map, raster)) {
+    return e;
+  }
   return write_file_atomic(o.out_dir / "summary.json", summary.dump(2) + "\n");
 }
 
@@ -320,7 +334,7 @@ int run_slam(const RunOptions& o) {
                                                      config->processing.width, config->raster);
   }
   const double fps = summary["fps"].get<double>();
-  if (auto e = write_outputs(o, log, final_map, summary)) {
+  if (auto e = write_outputs(o, log, final_map, config->raster, summary)) {
     spdlog::error("{}", e->to_string());
     return 1;
   }
@@ -340,7 +354,8 @@ int run_slam(const RunOptions& o) {
                  100.0 * ghost["ghost_residue"].get<double>(),
                  100.0 * ghost["background_differs"].get<double>());
   }
-  spdlog::info("wrote {}/{{trajectory.txt, map.ply, summary.json}}", o.out_dir.string());
+  spdlog::info("wrote {}/{{trajectory.txt, map.ply, summary.json, report.png}}",
+               o.out_dir.string());
   return 0;
 }
 

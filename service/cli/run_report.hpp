@@ -27,6 +27,7 @@ struct EvalSample {
   bool strided = false;  ///< one of the every-n-th frames (the "all" group)
   double t_s = 0.0;
   std::optional<SE3> T_w_c_gt;  ///< ground-truth pose, when the source has one
+  cv::Mat static_mask8;         ///< [H, W] CV_8UC1 the frame's prior M'_sem, 255 = static
 };
 
 /// PSNR / SSIM of the map rendered at each sample's pose against its colour (whole image):

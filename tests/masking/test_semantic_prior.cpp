@@ -96,6 +96,8 @@ TEST(SemanticPrior, BadModelFileIsAClearError) {
   config.semantic = "onnx:";
   ASSERT_TRUE(config.validate().has_value());
   EXPECT_NE(config.validate()->detail.find("masking.semantic"), std::string::npos);
+  config.semantic = "bus";  // masks from the bus are not implemented
+  ASSERT_TRUE(config.validate().has_value());
   config.semantic = "yolo";
   ASSERT_TRUE(config.validate().has_value());
   EXPECT_NE(config.validate()->detail.find("'yolo'"), std::string::npos);

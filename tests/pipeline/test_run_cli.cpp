@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
@@ -55,6 +57,21 @@ TEST(RunCli, SyntheticWritesTrajectoryMapAndSummary) {
   EXPECT_GT(s.at("map").at("peak_bytes").get<int64_t>(), 0);
   EXPECT_EQ(s.at("compaction").at("method"), "masc");
   EXPECT_EQ(s.at("compaction").at("runs"), 0);  // 30 frames stay far below the cap
+  EXPECT_EQ(s.at("masking").at("enabled"), true);
+  EXPECT_EQ(s.at("masking").at("semantic"), "recording");
+  EXPECT_EQ(s.at("masking").at("prior_masked_fraction"), 0.0);  // no person, static room
+  // M_map still leaves out what the tracking render saw thinly (new parts of the view).
+  EXPECT_LT(s.at("masking").at("mean_masked_fraction").get<double>(), 0.1);
+  EXPECT_EQ(s.at("masking").at("breaker_trips"), 0);
+  EXPECT_TRUE(s.at("masking").at("mask_iou").is_null());  // no ground-truth masks
+  EXPECT_FALSE(s.at("masking").contains("ghost"));
+  EXPECT_GT(s.at("map").at("cumulative_gaussians").get<double>(), 0.0);
+  {  // report.png: the trajectory, error, states and sampled frames
+    const cv::Mat report = cv::imread((out / "report.png").string());
+    ASSERT_FALSE(report.empty());
+    EXPECT_EQ(report.cols, 1200);
+    EXPECT_GT(cv::countNonZero(report.reshape(1) < 250), 10000);  // it is drawn on
+  }
 
   // `splatmap compact` on the saved map: every method, a ratio, and bad arguments.
   for (const char* method : {"masc", "kmeans", "opacity", "random"}) {

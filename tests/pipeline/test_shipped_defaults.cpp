@@ -120,6 +120,36 @@ TEST(ShippedDefaults, SyntheticSceneUnderAMemoryCap) {
   EXPECT_GT(s.at("compaction").at("merged_groups").get<int64_t>(), 0);
 }
 
+// DynaLite masking on by default (issue 13): the walking person with its ground-truth masks (the
+// recording prior) against the same trajectory without the person, both budget-free so the
+// comparison does not depend on the machine. The person leaves no ghost (summary.json
+// masking.ghost: the final map at the estimated poses against the person-free scene, inside the
+// person's mask) and no drift (ATE within 1.2x of the person-free run). Ignoring the mask puts
+// the person into the map (MaskingStages.MaskedPersonStaysOutOfTheMapAndIgnoringTheMaskDoesNot).
+TEST(ShippedDefaults, MovingPersonLeavesNoGhostAndNoDrift) {
+  const std::string yaml = "mapping:\n  budget_ms: 0\n";
+  const nlohmann::json without = run("person_free", "--source synthetic --frames 150", yaml);
+  const nlohmann::json with =
+      run("person", "--source synthetic --frames 150 --moving-object", yaml);
+  check("synthetic, 150 frames, no person", without, {0.0046, 35.0, 0});
+  check("synthetic, 150 frames, walking person", with, {0.0046, 0.0, 0});
+  ASSERT_FALSE(with.is_null() || without.is_null());
+  const double ate = with.at("ate").at("rmse_m").get<double>();
+  const double ate_free = without.at("ate").at("rmse_m").get<double>();
+  const nlohmann::json& ghost = with.at("masking").at("ghost");
+  ASSERT_FALSE(ghost.is_null());
+  std::printf("ATE %.3f cm vs %.3f cm without the person (x%.2f); ghost residue %.2f %% of %lld "
+              "person pixels; masked fraction %.3f\n",
+              100 * ate, 100 * ate_free, ate / ate_free,
+              100 * ghost.at("ghost_residue").get<double>(),
+              static_cast<long long>(ghost.at("person_pixels").get<int64_t>()),
+              with.at("masking").at("mean_masked_fraction").get<double>());
+  EXPECT_LE(ate, 1.2 * ate_free);
+  EXPECT_GT(ghost.at("person_pixels").get<int64_t>(), 10000);
+  EXPECT_LE(ghost.at("ghost_residue").get<double>(), 0.01);
+  EXPECT_GT(with.at("masking").at("mean_masked_fraction").get<double>(), 0.0);
+}
+
 TEST(ShippedDefaults, TumSlice) {
   SKIP_WITHOUT_DATA(kTumSlice);
   check("TUM slice", run("tum", "--source tum:" + test::data_path(kTumSlice).string()),

@@ -104,7 +104,7 @@ std::vector<T> candidates(T v) {
   if constexpr (std::is_same_v<T, bool>) {
     return {!v};
   } else if constexpr (std::is_same_v<T, std::string>) {  // masking.semantic
-    return {"onnx:/models/seg net: v2.onnx", "none", "hog", "bus", v};
+    return {"onnx:/models/seg net: v2.onnx", "none", "hog", v};
   } else if constexpr (std::is_enum_v<T>) {
     std::vector<T> others;
     for (const auto& [value, name] : config_enum_names(T{})) {
