@@ -80,12 +80,13 @@ SE3 camera_pose_at(double t_s) {
 
 Eigen::Vector3d person_approach_offset_at(double t_s, const Eigen::Vector3d& rest_w) {
   constexpr double kInFrontM = 0.55;
+  constexpr double kApproachAtS = 4.0;  // where the camera is when the person arrives
   auto smooth = [](double x) {
     x = std::clamp(x, 0.0, 1.0);
     return x * x * (3.0 - 2.0 * x);
   };
   const double s = t_s < 5.5 ? smooth((t_s - 1.0) / 3.0) : 1.0 - smooth((t_s - 7.0) / 2.0);
-  const SE3 T_w_c = camera_pose_at(t_s);
+  const SE3 T_w_c = camera_pose_at(kApproachAtS);
   const Eigen::Vector3d forward = T_w_c.rotation_matrix().col(2);
   Eigen::Vector3d target = T_w_c.translation() + kInFrontM * forward;
   target.z() = rest_w.z();

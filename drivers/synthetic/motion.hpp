@@ -19,8 +19,9 @@ SE3 camera_pose_at(double t_s);
 Eigen::Vector3d person_offset_at(double t_s);
 
 /// The walk-up path instead: from `rest_w` (the person's rest centre) the person walks up to
-/// 0.55 m in front of the camera (t_s 1-4 s), stays there as the camera moves (4-7 s), walks
-/// back (7-9 s). Displacement from rest_w; the person stays upright (z unchanged).
+/// the point 0.55 m in front of the camera's position at t_s = 4 s (t_s 1-4 s), stands there
+/// (4-7 s) while the camera moves on, and walks back (7-9 s). Displacement from rest_w; the
+/// person stays upright (z unchanged).
 Eigen::Vector3d person_approach_offset_at(double t_s, const Eigen::Vector3d& rest_w);
 
 }  // namespace splatmap::synthetic

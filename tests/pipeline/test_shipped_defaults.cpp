@@ -121,33 +121,40 @@ TEST(ShippedDefaults, SyntheticSceneUnderAMemoryCap) {
 }
 
 // DynaLite masking on by default (issue 13): the walking person with its ground-truth masks (the
-// recording prior) against the same trajectory without the person, both budget-free so the
-// comparison does not depend on the machine. The person leaves no ghost (summary.json
-// masking.ghost: the final map at the estimated poses against the person-free scene, inside the
-// person's mask) and no drift (ATE within 1.2x of the person-free run). Ignoring the mask puts
-// the person into the map (MaskingStages.MaskedPersonStaysOutOfTheMapAndIgnoringTheMaskDoesNot).
+// recording prior) against the same trajectory without the person, all 300 frames (the
+// background behind the person's path is only revealed in the second half: a shorter run counts
+// never-seen background as residue) at the budgeted iteration count fixed (3 per keyframe, as
+// the 250 ms budget affords here), so the comparison does not depend on the machine's load. The
+// person leaves no ghost (summary.json masking.ghost: the final map at the estimated poses
+// against the person-free scene, inside the person's mask: at most 1 % of its pixels differ by
+// more than 0.1) and no drift (ATE within 1.2x of the person-free run); the same run with the
+// mask ignored leaves more than twice the residue.
 TEST(ShippedDefaults, MovingPersonLeavesNoGhostAndNoDrift) {
-  const std::string yaml = "mapping:\n  budget_ms: 0\n";
-  const nlohmann::json without = run("person_free", "--source synthetic --frames 150", yaml);
-  const nlohmann::json with =
-      run("person", "--source synthetic --frames 150 --moving-object", yaml);
-  check("synthetic, 150 frames, no person", without, {0.0046, 35.0, 0});
-  check("synthetic, 150 frames, walking person", with, {0.0046, 0.0, 0});
-  ASSERT_FALSE(with.is_null() || without.is_null());
+  const std::string yaml = "mapping:\n  budget_ms: 0\n  max_iterations: 3\n";
+  const nlohmann::json without = run("person_free", "--source synthetic", yaml);
+  const nlohmann::json with = run("person", "--source synthetic --moving-object", yaml);
+  const nlohmann::json ignored = run("person_ignored", "--source synthetic --moving-object",
+                                     yaml + "masking:\n  enabled: false\n");
+  check("synthetic, no person", without, {0.0092, 25.0, 0});
+  check("synthetic, walking person", with, {0.0092, 0.0, 0});
+  ASSERT_FALSE(with.is_null() || without.is_null() || ignored.is_null());
   const double ate = with.at("ate").at("rmse_m").get<double>();
   const double ate_free = without.at("ate").at("rmse_m").get<double>();
   const nlohmann::json& ghost = with.at("masking").at("ghost");
-  ASSERT_FALSE(ghost.is_null());
+  const nlohmann::json& ghost_ignored = ignored.at("masking").at("ghost");
+  ASSERT_FALSE(ghost.is_null() || ghost_ignored.is_null());
+  const double residue = ghost.at("ghost_residue").get<double>();
+  const double residue_ignored = ghost_ignored.at("ghost_residue").get<double>();
   std::printf("ATE %.3f cm vs %.3f cm without the person (x%.2f); ghost residue %.2f %% of %lld "
-              "person pixels; masked fraction %.3f\n",
-              100 * ate, 100 * ate_free, ate / ate_free,
-              100 * ghost.at("ghost_residue").get<double>(),
+              "person pixels (mask ignored: %.2f %%, ATE %.3f cm); masked fraction %.3f\n",
+              100 * ate, 100 * ate_free, ate / ate_free, 100 * residue,
               static_cast<long long>(ghost.at("person_pixels").get<int64_t>()),
+              100 * residue_ignored, 100 * ignored.at("ate").at("rmse_m").get<double>(),
               with.at("masking").at("mean_masked_fraction").get<double>());
   EXPECT_LE(ate, 1.2 * ate_free);
   EXPECT_GT(ghost.at("person_pixels").get<int64_t>(), 10000);
-  EXPECT_LE(ghost.at("ghost_residue").get<double>(), 0.01);
-  EXPECT_GT(with.at("masking").at("mean_masked_fraction").get<double>(), 0.0);
+  EXPECT_LE(residue, 0.01);
+  EXPECT_GT(residue_ignored, 2.0 * residue);
 }
 
 TEST(ShippedDefaults, TumSlice) {
