@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Deliberate-bug check (issue 11): applies each bug to the source, rebuilds, runs the test meant
+"""Deliberate-bug check (issues 11 and 13): applies each bug to the source, rebuilds, runs the test meant
 to catch it, reports caught / NOT CAUGHT, and restores the source (also on Ctrl-C).
 
   tests/bench/check_mutants.py [--build DIR] [NAME ...]     (about 8 minutes on 2 cores)
@@ -31,6 +31,19 @@ MUTANTS = [
     ("mapping-depth-loss-off", "core/mapping/mapper.cpp",
      "static_cast<float>(config_.depth_weight)}", "0.0f}",
      "splatmap_test_mapping", "tests/mapping/splatmap_test_mapping", "*OptimisedMapKeepsItsDepth*"),
+    # Issue 13: each mask reaches its stage.
+    ("mapping-loss-takes-the-tracking-mask", "core/mapping/mapper.cpp",
+     "image_loss(render, kf.frame, kf.map_mask(),", "image_loss(render, kf.frame, kf.frame.weight,",
+     "splatmap_test_masking", "tests/masking/splatmap_test_masking", "*TheMappingLossTakesMMap*"),
+    ("expansion-without-the-geometric-mask", "core/masking/dynamic_masks.cpp",
+     "    cv::multiply(sem, geo, out.expand);", "    sem.copyTo(out.expand);",
+     "splatmap_test_masking", "tests/masking/splatmap_test_masking", "*ExpansionDoesNotSeed*"),
+    ("semantic-mask-ignored", "core/pipeline/slam_pipeline.cpp",
+     "  if (!m.enabled || !(prior_is_own || prior_)) {", "  if (true) {",
+     "splatmap_test_masking", "tests/masking/splatmap_test_masking", "*MaskedPersonStaysOut*"),
+    ("backtracking-views-not-stepped", "core/mapping/mapper.cpp",
+     "    for (size_t k = 0; k < opt.active.size(); ++k) opt.active[k] |= render.visible[k];\n", "",
+     "splatmap_test_masking", "tests/masking/splatmap_test_masking", "*BacktrackingViews*"),
 ]
 
 
