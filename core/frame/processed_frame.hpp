@@ -24,13 +24,13 @@ struct ProcessingConfig {
 struct ProcessedFrame {
   int64_t index = 0;
   double t_s = 0.0;
-  PinholeCamera camera;  ///< intrinsics at the processing resolution, no distortion
-  cv::Mat rgb;           ///< [H, W] CV_32FC3 RGB in [0, 1]
-  cv::Mat gray;          ///< [H, W] CV_32FC1 intensity in [0, 1] (0.299 R + 0.587 G + 0.114 B)
-  cv::Mat depth_m;       ///< [H, W] CV_32FC1 metres; 0 = invalid (out of range, NaN, hole)
-  cv::Mat weight;  ///< [H, W] CV_32FC1 in [0, 1]: the semantic prior M'_sem, 0 = dynamic
-                   ///< (prepare_frame: frame.mask non-zero; SlamPipeline then applies
-                   ///< masking.semantic and the dilation, dynamic_masks.hpp)
+  PinholeCamera camera;    ///< intrinsics at the processing resolution, no distortion
+  cv::Mat rgb;             ///< [H, W] CV_32FC3 RGB in [0, 1]
+  cv::Mat gray;            ///< [H, W] CV_32FC1 intensity in [0, 1] (0.299 R + 0.587 G + 0.114 B)
+  cv::Mat depth_m;         ///< [H, W] CV_32FC1 metres; 0 = invalid (out of range, NaN, hole)
+  cv::Mat weight;          ///< [H, W] CV_32FC1 in [0, 1]: the semantic prior M'_sem, 0 = dynamic
+                           ///< (prepare_frame: frame.mask non-zero; SlamPipeline then applies
+                           ///< masking.semantic and the dilation, dynamic_masks.hpp)
   cv::Mat reference_mask;  ///< [H, W] CV_32FC1 ground-truth static mask, when the source has
                            ///< masks and the prior is not them (mask IoU); else empty
   std::optional<SE3> T_w_c_gt;

@@ -39,10 +39,10 @@ int64_t expansion_skip_mask(const raster::RenderOutput& render, const ProcessedF
 void smooth_depth_for_seeding(const cv::Mat& depth_m, double sigma_inv_m, cv::Mat& out);
 
 /// Seeds Gaussians from the keyframe's depth at its pose where skip is 0 (empty skip = all
-/// pixels); pixels masked in keyframe.expand_mask() (< 0.5) never seed. With smoothing_inv_m > 0 the depth is first
-/// smoothed edge-preservingly (bilateral filter on inverse depth with that range sigma, 1/m), so
-/// seeds do not freeze the sensor's noise into the map. Returns the number added; their
-/// created_frame is the keyframe id.
+/// pixels); pixels masked in keyframe.expand_mask() (< 0.5) never seed. With smoothing_inv_m > 0
+/// the depth is first smoothed edge-preservingly (bilateral filter on inverse depth with that range
+/// sigma, 1/m), so seeds do not freeze the sensor's noise into the map. Returns the number added;
+/// their created_frame is the keyframe id.
 int64_t seed_keyframe(const Keyframe& keyframe, const DepthSeedingConfig& seeding,
                       const cv::Mat& skip, GaussianMap& map, double smoothing_inv_m = 0.0);
 

@@ -41,18 +41,18 @@ void strided_grid(int width, int height, int stride, int phase, std::vector<int3
 struct Mapper::Optimizer {
   GaussianAdam adam;
   raster::RenderGradients grads;
-  std::vector<float> v_color;      // [H, W, 3] dL/dC
-  std::vector<float> v_depth;      // [H, W] dL/dD
-  std::vector<float> v_alpha;      // [H, W] dL/dO
-  std::vector<int32_t> pixels;     // optimisation pixel subset (pixel_stride > 1)
-  std::vector<uint8_t> active;     // [N] Gaussians visible in the last optimisation render
-  std::vector<uint8_t> keep;       // [N] pruning scratch
-  std::vector<uint32_t> votes;     // [N] pruning scratch
-  cv::Mat skip;                    // [H, W] expansion skip mask
+  std::vector<float> v_color;   // [H, W, 3] dL/dC
+  std::vector<float> v_depth;   // [H, W] dL/dD
+  std::vector<float> v_alpha;   // [H, W] dL/dO
+  std::vector<int32_t> pixels;  // optimisation pixel subset (pixel_stride > 1)
+  std::vector<uint8_t> active;  // [N] Gaussians visible in the last optimisation render
+  std::vector<uint8_t> keep;    // [N] pruning scratch
+  std::vector<uint32_t> votes;  // [N] pruning scratch
+  cv::Mat skip;                 // [H, W] expansion skip mask
   // Backtracking scratch.
   raster::RenderGradients back_grads;
-  std::vector<size_t> history_ids;  // K_rand of this keyframe
-  size_t history_next = 0;          // the next of history_ids to use
+  std::vector<size_t> history_ids;      // K_rand of this keyframe
+  size_t history_next = 0;              // the next of history_ids to use
   std::vector<int32_t> history_pixels;  // strided subset of a history view
   int history_phase = 0;
   ProcessedFrame history_frame;
@@ -92,7 +92,7 @@ MappingResult Mapper::add_keyframe(Keyframe keyframe, const std::function<void()
                  "Mapper::add_keyframe: keyframe images or camera inconsistent");
   backtrack_views_ = 0;
   adam_->history_ids.clear();  // a fresh K_rand for this keyframe
-  {  // the masks, against the window before this keyframe joins it
+  {                            // the masks, against the window before this keyframe joins it
     std::vector<DepthView> refs;
     refs.reserve(window_.size());
     for (const Keyframe& w : window_) refs.push_back({&w.frame, w.T_w_c});
@@ -249,7 +249,7 @@ MapMemory Mapper::memory() const {
 void Mapper::restore(GaussianMap map) {
   map_ = std::move(map);
   window_.clear();
-  history_.clear();  // its poses belong to the previous map
+  history_.clear();       // its poses belong to the previous map
   adam_->adam.resize(0);  // compact() and expansion grow it again as Gaussians are optimised
 }
 
@@ -303,8 +303,7 @@ double Mapper::optimise_step(const Keyframe& kf, StepMode mode) {
   const ImageLossWeights weights{static_cast<float>(config_.color_weight),
                                  static_cast<float>(config_.depth_weight)};
   const double image = image_loss(render, kf.frame, kf.map_mask(), subset.pixel_ids, weights,
-                                  opt.v_color.data(),
-                                  opt.v_depth.data(), opt.v_alpha.data());
+                                  opt.v_color.data(), opt.v_depth.data(), opt.v_alpha.data());
   if (mode != StepMode::kApply) {
     if (mode == StepMode::kStats) update_stats(render);
     return image + isotropy_loss(map_, render.visible, config_.isotropy_weight, nullptr);
@@ -326,7 +325,8 @@ double Mapper::optimise_step(const Keyframe& kf, StepMode mode) {
 
 void Mapper::backtrack() {
   Optimizer& opt = *adam_;
-  if (masking_.backtrack_keyframes == 0 || masking_.backtrack_weight == 0.0 || history_.size() == 0) {
+  if (masking_.backtrack_keyframes == 0 || masking_.backtrack_weight == 0.0 ||
+      history_.size() == 0) {
     return;
   }
   // One history view per step, from the K_rand drawn for this keyframe in turn (header).
@@ -359,8 +359,8 @@ void Mapper::backtrack() {
     opt.v_alpha.assign(n, 0.0f);
     image_loss(render, opt.history_frame, opt.history_frame.weight, subset.pixel_ids, weights,
                opt.v_color.data(), opt.v_depth.data(), opt.v_alpha.data());
-    raster_->backward({opt.v_color.data(), opt.v_depth.data(), opt.v_alpha.data()},
-                      opt.back_grads, true, false);
+    raster_->backward({opt.v_color.data(), opt.v_depth.data(), opt.v_alpha.data()}, opt.back_grads,
+                      true, false);
     // Accumulate: the rasterizer's backward overwrites its output.
     for (size_t k = 0; k < g.v_means.size(); ++k) g.v_means[k] += b.v_means[k];
     for (size_t k = 0; k < g.v_log_scales.size(); ++k) g.v_log_scales[k] += b.v_log_scales[k];

@@ -23,16 +23,16 @@
 // lambda_back |K_rand| / |W| by its M_back: the same window : history weight as the paper's
 // iteration, in expectation. Rendering all of K_rand in every step left 0 iterations on most
 // keyframes here (median; the budget is 250 ms). The history view renders every
-// backtrack_pixel_stride-th pixel; gradients of both views are summed before one Adam step. Map statistics (times_seen,
-// contribution_sum, max_radius_px) are updated once per keyframe, from the render that measures
-// loss_last (the optimisation pixel subset when pixel_stride > 1).
-// Memory cap (map_budget.hpp): before expansion, when the map is at map_budget.high_water of its
-// cap, compaction (compaction.hpp, default MASC) brings it to low_water; if expansion then takes
-// it past the cap, compaction runs again before the grown map is published (so only the
-// mapper's own copy ever exceeds the cap, by at most one keyframe's seeds); what compaction
-// cannot remove (method none) is throttled: evenly spread new Gaussians are dropped (counted).
-// The edit reaches tracking with the next publication. The loss of the previous keyframe is
-// measured right before and after each compaction.
+// backtrack_pixel_stride-th pixel; gradients of both views are summed before one Adam step. Map
+// statistics (times_seen, contribution_sum, max_radius_px) are updated once per keyframe, from the
+// render that measures loss_last (the optimisation pixel subset when pixel_stride > 1). Memory cap
+// (map_budget.hpp): before expansion, when the map is at map_budget.high_water of its cap,
+// compaction (compaction.hpp, default MASC) brings it to low_water; if expansion then takes it past
+// the cap, compaction runs again before the grown map is published (so only the mapper's own copy
+// ever exceeds the cap, by at most one keyframe's seeds); what compaction cannot remove (method
+// none) is throttled: evenly spread new Gaussians are dropped (counted). The edit reaches tracking
+// with the next publication. The loss of the previous keyframe is measured right before and after
+// each compaction.
 
 #include <atomic>
 #include <cstdint>
@@ -120,9 +120,9 @@ struct MappingResult {
   double masked_fraction = 0.0;             ///< valid-depth pixels with M_map = 0
   double geometric_dynamic_fraction = 0.0;  ///< r_dyn of M_geo
   bool breaker_tripped = false;             ///< the circuit breaker dropped M_geo
-  double mask_iou = 0.0;  ///< dynamic IoU of M_expand vs frame.reference_mask (NaN: none)
+  double mask_iou = 0.0;    ///< dynamic IoU of M_expand vs frame.reference_mask (NaN: none)
   int backtrack_views = 0;  ///< history views rendered by this keyframe's optimisation
-  double time_ms = 0.0;                    ///< wall time of this call
+  double time_ms = 0.0;     ///< wall time of this call
 };
 
 class Mapper {
@@ -202,7 +202,7 @@ class Mapper {
   std::unique_ptr<Optimizer> adam_;
   std::deque<Keyframe> window_;
   KeyframeHistory history_;
-  int backtrack_views_ = 0;  // history views rendered since add_keyframe() began
+  int backtrack_views_ = 0;                 // history views rendered since add_keyframe() began
   double raster_bytes_per_gaussian_ = 0.0;  // largest measured (gaussian_cap())
   std::mt19937 rng_;
   const std::atomic<bool>* interrupt_ = nullptr;

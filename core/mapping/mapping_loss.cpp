@@ -43,8 +43,7 @@ inline double pixel_loss(const raster::RenderOutput& r, const float* rgb, const 
 
 double image_loss(const raster::RenderOutput& render, const ProcessedFrame& frame,
                   const cv::Mat& mask, std::span<const int32_t> pixel_ids,
-                  const ImageLossWeights& weights, float* v_color, float* v_depth,
-                  float* v_alpha) {
+                  const ImageLossWeights& weights, float* v_color, float* v_depth, float* v_alpha) {
   SPLATMAP_CHECK(render.width == frame.width() && render.height == frame.height(),
                  "image_loss: render and frame sizes differ");
   SPLATMAP_CHECK(

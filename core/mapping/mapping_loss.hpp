@@ -2,9 +2,9 @@
 // Mapping loss terms and their gradients (GS-SLAM mapping objective):
 //   L_img = 1/P sum_u w(u) [ color_weight * 1/3 sum_c |C_c(u) - C*_c(u)|
 //                            + depth_weight * [D*(u) valid] |D(u) - O(u) D*(u)| ]
-// over the P rendered pixels u (w = the keyframe's mask, M_map or M_back, C/D/O the render's colour,
-// alpha-blended depth and opacity, C*/D* the keyframe). GS-SLAM compares D itself with D*; since
-// D = O * (expected depth D / O), that pulls surfaces behind the observed one wherever O < 1
+// over the P rendered pixels u (w = the keyframe's mask, M_map or M_back, C/D/O the render's
+// colour, alpha-blended depth and opacity, C*/D* the keyframe). GS-SLAM compares D itself with D*;
+// since D = O * (expected depth D / O), that pulls surfaces behind the observed one wherever O < 1
 // (2 % too far at O = 0.98: measured as drift on the synthetic room). |D - O D*| = O |D/O - D*|
 // is the normalised depth error weighted by coverage: unbiased, and finite where O -> 0. The
 // isotropy regulariser of the footprint

@@ -2,9 +2,8 @@
 
 #include <cmath>
 #include <limits>
-#include <vector>
-
 #include <opencv2/imgproc.hpp>
+#include <vector>
 
 #include "core/common/check.hpp"
 
@@ -38,8 +37,8 @@ void dilate_dynamic(const cv::Mat& static_mask, int radius_px, cv::Mat& out) {
     return;
   }
   // 1 - dilate(1 - M) = erode(M) for a 0/1 mask (erosion of the static set by the same kernel).
-  const cv::Mat kernel = cv::getStructuringElement(
-      cv::MORPH_RECT, cv::Size(2 * radius_px + 1, 2 * radius_px + 1));
+  const cv::Mat kernel =
+      cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * radius_px + 1, 2 * radius_px + 1));
   cv::erode(static_mask, out, kernel, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
 }
 

@@ -28,9 +28,8 @@
 // (e.g. newly seen) stays static.
 
 #include <cstdint>
-#include <span>
-
 #include <opencv2/core.hpp>
+#include <span>
 
 #include "core/frame/processed_frame.hpp"
 #include "core/geometry/se3.hpp"
@@ -58,9 +57,9 @@ int64_t geometric_mask(const ProcessedFrame& frame, const SE3& T_w_c,
 
 /// What make_keyframe_masks decided.
 struct KeyframeMasks {
-  cv::Mat expand;  ///< M_expand
-  cv::Mat map;     ///< M_map
-  cv::Mat back;    ///< M_back
+  cv::Mat expand;                           ///< M_expand
+  cv::Mat map;                              ///< M_map
+  cv::Mat back;                             ///< M_back
   double geometric_dynamic_fraction = 0.0;  ///< r_dyn of M_geo (before the breaker)
   bool breaker_tripped = false;             ///< r_dyn > tau_break: M_geo was not used
   double masked_fraction = 0.0;  ///< valid-depth pixels with M_map = 0, over valid-depth pixels

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <numeric>
-
 #include <opencv2/imgproc.hpp>  // cvtColor
 
 #include "core/common/check.hpp"

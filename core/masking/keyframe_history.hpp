@@ -7,10 +7,9 @@
 // Gaussians to the coarse footprint (measured: -5 dB on the synthetic scene at half size).
 
 #include <cstdint>
+#include <opencv2/core.hpp>
 #include <random>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "core/frame/processed_frame.hpp"
 #include "core/geometry/se3.hpp"

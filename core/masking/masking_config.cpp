@@ -1,9 +1,9 @@
 // MaskingConfig::validate(): every field with its bound, prefix "masking.".
+#include "core/masking/masking_config.hpp"
+
 #include <cmath>
 #include <string>
 #include <string_view>
-
-#include "core/masking/masking_config.hpp"
 
 namespace splatmap {
 
@@ -28,9 +28,9 @@ Status MaskingConfig::validate() const {
                  "masking." + field + " must be " + bound + ", got " + std::to_string(value)};
   };
   if (semantic_source() == SemanticSource::kNone && semantic != "none") {
-    return Error{ErrorCode::kInvalidArgument,
-                 "masking.semantic must be none, recording, onnx:PATH or hog, got '" +
-                     semantic + "'"};
+    return Error{
+        ErrorCode::kInvalidArgument,
+        "masking.semantic must be none, recording, onnx:PATH or hog, got '" + semantic + "'"};
   }
   if (semantic_source() == SemanticSource::kOnnx && onnx_model().empty()) {
     return Error{ErrorCode::kInvalidArgument, "masking.semantic onnx needs a model: onnx:PATH"};

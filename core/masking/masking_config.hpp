@@ -22,18 +22,18 @@ enum class SemanticSource : uint8_t {
 struct MaskingConfig {
   bool enabled = true;  ///< false: no mask at all (every pixel static, semantic prior ignored)
   std::string semantic = "recording";  ///< M_sem: none, recording, onnx:PATH or hog
-  double onnx_threshold = 0.5;  ///< model output above this = dynamic, (0, 1)
-  int dilation_px = 4;          ///< Eq. 2: square kernel of radius this, processing px (0 = off)
-  double tau_map = 0.2;         ///< Eq. 7/13 visibility: render opacity above this, [0, 1)
-  double tau_geo_m = 0.15;      ///< Eq. 5 depth consistency threshold, metres (> 0)
-  double tau_break = 0.5;       ///< Eq. 7 circuit breaker: geometric mask off above this
-                                ///< dynamic fraction, (0, 1]
-  bool geometric = true;        ///< Eq. 3-5 geometric mask over the keyframe window
-  bool visibility = true;       ///< M_vis in the mapping and backtracking masks
-  bool decoupled = true;        ///< false: every stage takes the tracking mask (ablation)
-  int backtrack_keyframes = 4;  ///< |K_rand|, historical keyframes per mapping step (0 = off)
-  double backtrack_weight = 1.0;  ///< lambda_back (Eq. 15), >= 0
-  int history_size = 32;          ///< keyframes kept beyond the window (uniform sample), >= 0
+  double onnx_threshold = 0.5;         ///< model output above this = dynamic, (0, 1)
+  int dilation_px = 4;             ///< Eq. 2: square kernel of radius this, processing px (0 = off)
+  double tau_map = 0.2;            ///< Eq. 7/13 visibility: render opacity above this, [0, 1)
+  double tau_geo_m = 0.15;         ///< Eq. 5 depth consistency threshold, metres (> 0)
+  double tau_break = 0.5;          ///< Eq. 7 circuit breaker: geometric mask off above this
+                                   ///< dynamic fraction, (0, 1]
+  bool geometric = true;           ///< Eq. 3-5 geometric mask over the keyframe window
+  bool visibility = true;          ///< M_vis in the mapping and backtracking masks
+  bool decoupled = true;           ///< false: every stage takes the tracking mask (ablation)
+  int backtrack_keyframes = 4;     ///< |K_rand|, historical keyframes per mapping step (0 = off)
+  double backtrack_weight = 1.0;   ///< lambda_back (Eq. 15), >= 0
+  int history_size = 32;           ///< keyframes kept beyond the window (uniform sample), >= 0
   int backtrack_pixel_stride = 2;  ///< history views render every n-th pixel in x and y (>= 1)
 
   /// Checks the fields; the error names the field (prefix "masking.") and its bound.

@@ -2,12 +2,11 @@
 
 #include <algorithm>
 #include <exception>
-#include <string>
-#include <vector>
-
 #include <opencv2/dnn.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/objdetect.hpp>
+#include <string>
+#include <vector>
 
 namespace splatmap {
 namespace {
@@ -30,8 +29,8 @@ class HogPrior final : public SemanticPrior {
     frame.gray.convertTo(gray8_, CV_8UC1, 255.0);
     if (scale > 1.0) cv::resize(gray8_, gray8_, cv::Size(), scale, scale, cv::INTER_LINEAR);
     boxes_.clear();
-    hog_.detectMultiScale(gray8_, boxes_, kHogHitThreshold, cv::Size(8, 8), cv::Size(16, 16),
-                          1.05, 2.0);
+    hog_.detectMultiScale(gray8_, boxes_, kHogHitThreshold, cv::Size(8, 8), cv::Size(16, 16), 1.05,
+                          2.0);
     for (const cv::Rect& b : boxes_) {
       const double gx = kHogBoxGrow * b.width;
       const double gy = kHogBoxGrow * b.height;
@@ -59,8 +58,7 @@ class OnnxPrior final : public SemanticPrior {
     static_mask.create(frame.height(), frame.width(), CV_32FC1);
     static_mask.setTo(1.0f);
     try {
-      cv::dnn::blobFromImage(frame.rgb, blob_, 1.0, cv::Size(), cv::Scalar(), false, false,
-                             CV_32F);
+      cv::dnn::blobFromImage(frame.rgb, blob_, 1.0, cv::Size(), cv::Scalar(), false, false, CV_32F);
       net_.setInput(blob_);
       const cv::Mat out = net_.forward();
       // 1 x 1 x h x w or 1 x h x w.

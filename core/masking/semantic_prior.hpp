@@ -9,7 +9,6 @@
 // any H x W.
 
 #include <memory>
-
 #include <opencv2/core.hpp>
 
 #include "core/common/status.hpp"

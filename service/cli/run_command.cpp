@@ -3,7 +3,8 @@
 // (when the source has it), DIR/frames.csv (one line per frame: state, tracking quality, map
 // size, time), DIR/report.png (run_plot.hpp) and DIR/summary.json (ATE, render quality of the
 // final map at the estimated poses of every n-th frame with and without keyframes, frames/s,
-// per-stage times, map size, peak RSS, masking). SIGINT/SIGTERM stop the run and still write everything.
+// per-stage times, map size, peak RSS, masking). SIGINT/SIGTERM stop the run and still write
+// everything.
 
 #include <spdlog/spdlog.h>
 
@@ -12,8 +13,8 @@
 #include <cmath>
 #include <csignal>
 #include <filesystem>
-#include <numeric>
 #include <nlohmann/json.hpp>
+#include <numeric>
 
 #include "core/eval/image_metrics.hpp"
 #include "core/pipeline/slam_pipeline.hpp"
@@ -66,7 +67,7 @@ struct RunLog {
   std::vector<double> prior_masked, prior_iou, keyframe_masked, keyframe_iou;
   int64_t prior_failures = 0, breaker_trips = 0, backtrack_views = 0;
   double cumulative_gaussians = 0.0;  // sum over frames of the tracked map's size
-  std::vector<StateMark> states;       // report.png
+  std::vector<StateMark> states;      // report.png
 };
 
 double mean_of(const std::vector<double>& v) {
@@ -284,6 +285,11 @@ int run_slam(const RunOptions& o) {
     spdlog::error("bad config: {}", config.error().detail);
     return 2;
   }
+  Result<std::unique_ptr<SemanticPrior>> prior = make_semantic_prior(config->masking);
+  if (!prior) {
+    spdlog::error("bad config: {}", prior.error().detail);
+    return 2;
+  }
   auto source = bus::open_any_source(o.source);
   if (!source) {
     spdlog::error("cannot open source: {}", source.error().to_string());
@@ -293,7 +299,7 @@ int run_slam(const RunOptions& o) {
   spdlog::info("run: {} ({}x{}) processed at width {}, mapping {}, output {}", src.info().name,
                src.info().camera.width, src.info().camera.height, config->processing.width,
                o.sync_mapping ? "in turn" : "on its own thread", o.out_dir.string());
-  SlamPipeline pipeline(*config);
+  SlamPipeline pipeline(*config, std::move(prior.value()));
   RunnerConfig runner_config;
   runner_config.async_mapping = !o.sync_mapping;
   runner_config.drop_frames = o.source.pacing.real_time;

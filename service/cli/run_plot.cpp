@@ -2,13 +2,12 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
-#include <string>
-
-#include <Eigen/Eigenvalues>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string>
 
 #include "core/eval/association.hpp"
 #include "core/eval/ate.hpp"
@@ -91,7 +90,9 @@ void draw_trajectories(cv::Mat& img, cv::Rect panel, const Trajectory& gt, const
   for (const auto& p : ref) cov += (p - mean) * (p - mean).transpose();
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
   const Eigen::Vector3d a = eig.eigenvectors().col(2), b = eig.eigenvectors().col(1);
-  auto uv = [&](const Eigen::Vector3d& p) { return Eigen::Vector2d((p - mean).dot(a), (p - mean).dot(b)); };
+  auto uv = [&](const Eigen::Vector3d& p) {
+    return Eigen::Vector2d((p - mean).dot(a), (p - mean).dot(b));
+  };
   double x0 = 1e9, x1 = -1e9, y0 = 1e9, y1 = -1e9;
   for (const auto* v : {&g, &e}) {
     for (const auto& p : *v) {
@@ -117,8 +118,8 @@ void draw_trajectories(cv::Mat& img, cv::Rect panel, const Trajectory& gt, const
 
 void draw_error(cv::Mat& img, cv::Rect panel, const Trajectory& gt, const Trajectory& est,
                 const std::vector<StateMark>& states) {
-  text(img, "translation error after alignment (cm) and tracking state", {panel.x + 10,
-                                                                          panel.y + 20});
+  text(img, "translation error after alignment (cm) and tracking state",
+       {panel.x + 10, panel.y + 20});
   const cv::Rect box(panel.x + kMargin, panel.y + kMargin, panel.width - 2 * kMargin,
                      panel.height - 2 * kMargin - 30);
   cv::rectangle(img, box, kGrey);
@@ -128,8 +129,8 @@ void draw_error(cv::Mat& img, cv::Rect panel, const Trajectory& gt, const Trajec
   if (gt.size() >= 3 && est.size() >= 3) {
     if (const Result<AteResult> ate = compute_ate(gt, est)) {
       for (const AssociatedPair& p : associate_by_time(gt, est, AteConfig{}.max_diff_s)) {
-        const Eigen::Vector3d d =
-            gt[p.ref_index].T_w_c.translation() - ate->T_ref_est * est[p.est_index].T_w_c.translation();
+        const Eigen::Vector3d d = gt[p.ref_index].T_w_c.translation() -
+                                  ate->T_ref_est * est[p.est_index].T_w_c.translation();
         err.push_back({est[p.est_index].t_s, 100.0 * d.norm()});
       }
     }
@@ -151,12 +152,11 @@ void draw_error(cv::Mat& img, cv::Rect panel, const Trajectory& gt, const Trajec
   for (size_t i = 0; i < states.size(); ++i) {
     const double ta = states[i].t_s, tb = i + 1 < states.size() ? states[i + 1].t_s : t1;
     const int xa = ax.at(ta, 0).x, xb = std::max(xa + 1, ax.at(tb, 0).x);
-    cv::rectangle(img, cv::Rect(xa, band_y, xb - xa, 16), state_color(states[i].state),
-                  cv::FILLED);
+    cv::rectangle(img, cv::Rect(xa, band_y, xb - xa, 16), state_color(states[i].state), cv::FILLED);
   }
   int lx = box.x;
-  for (TrackingState s : {TrackingState::kTracking, TrackingState::kLost,
-                          TrackingState::kRecovered, TrackingState::kNewSegment}) {
+  for (TrackingState s : {TrackingState::kTracking, TrackingState::kLost, TrackingState::kRecovered,
+                          TrackingState::kNewSegment}) {
     cv::rectangle(img, cv::Rect(lx + 60, band_y + 21, 10, 10), state_color(s), cv::FILLED);
     text(img, tracking_state_name(s), {lx + 74, band_y + 30}, 0.4);
     lx += 105;
@@ -165,8 +165,8 @@ void draw_error(cv::Mat& img, cv::Rect panel, const Trajectory& gt, const Trajec
 
 void draw_samples(cv::Mat& img, cv::Rect panel, const std::vector<EvalSample>& samples,
                   const GaussianMap& map, const raster::RasterConfig& raster_config) {
-  text(img, "input (prior mask in red) | final map at the estimated pose", {panel.x + 10,
-                                                                            panel.y + 20});
+  text(img, "input (prior mask in red) | final map at the estimated pose",
+       {panel.x + 10, panel.y + 20});
   std::vector<const EvalSample*> picks;
   std::vector<const EvalSample*> strided;
   for (const EvalSample& s : samples) {

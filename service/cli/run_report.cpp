@@ -58,7 +58,8 @@ nlohmann::json ghost_residue_json(const GaussianMap& map, const std::vector<Eval
       const float* c = out.color.data() + 3 * static_cast<size_t>(y) * clean.width();
       for (int x = 0; x < clean.width(); ++x) {
         const float d = (std::abs(c[3 * x] - ref[3 * x]) + std::abs(c[3 * x + 1] - ref[3 * x + 1]) +
-                         std::abs(c[3 * x + 2] - ref[3 * x + 2])) / 3.0f;
+                         std::abs(c[3 * x + 2] - ref[3 * x + 2])) /
+                        3.0f;
         if (m[x] < 0.5f) {
           ++person_px;
           ghost_px += d > kDiffers;

@@ -3,7 +3,8 @@
 namespace splatmap::cli {
 
 void add_source_options(CLI::App& cmd, SourceConfig& c) {
-  cmd.add_option("--source", c.spec, "synthetic | tum:PATH | replica:PATH | lcmlog:FILE")->capture_default_str();
+  cmd.add_option("--source", c.spec, "synthetic | tum:PATH | replica:PATH | lcmlog:FILE")
+      ->capture_default_str();
   cmd.add_flag("--realtime", c.pacing.real_time, "Replay at the timestamps' pace");
   cmd.add_option("--speed", c.pacing.speed, "Real-time replay speed factor")->capture_default_str();
   // Synthetic scene.
@@ -12,8 +13,7 @@ void add_source_options(CLI::App& cmd, SourceConfig& c) {
   cmd.add_option("--seed", c.synthetic.seed, "synthetic: seed")->capture_default_str();
   cmd.add_flag("--moving-object", c.synthetic.moving_object, "synthetic: add a walking person");
   cmd.add_flag_callback(
-      "--person-approach",
-      [&c] { c.synthetic.moving_object = c.synthetic.person_approach = true; },
+      "--person-approach", [&c] { c.synthetic.moving_object = c.synthetic.person_approach = true; },
       "synthetic: the person walks up to the camera (implies --moving-object)");
   cmd.add_flag("--depth-noise", c.synthetic.depth_noise, "synthetic: Kinect-like noise and holes");
   cmd.add_option("--threads", c.synthetic.num_threads, "synthetic: render threads")

@@ -228,14 +228,12 @@ void visit_pipeline_config_fields(C& c, Visitor&& v) {
     "model output above this = dynamic, (0, 1)");
   v("masking.dilation_px", c.masking.dilation_px,
     "Eq. 2: square kernel of radius this, processing px (0 = off)");
-  v("masking.tau_map", c.masking.tau_map,
-    "Eq. 7/13 visibility: render opacity above this, [0, 1)");
+  v("masking.tau_map", c.masking.tau_map, "Eq. 7/13 visibility: render opacity above this, [0, 1)");
   v("masking.tau_geo_m", c.masking.tau_geo_m, "Eq. 5 depth consistency threshold, metres (> 0)");
   v("masking.tau_break", c.masking.tau_break,
     "Eq. 7 circuit breaker: geometric mask off above this dynamic fraction, (0, 1]");
   v("masking.geometric", c.masking.geometric, "Eq. 3-5 geometric mask over the keyframe window");
-  v("masking.visibility", c.masking.visibility,
-    "M_vis in the mapping and backtracking masks");
+  v("masking.visibility", c.masking.visibility, "M_vis in the mapping and backtracking masks");
   v("masking.decoupled", c.masking.decoupled,
     "false: every stage takes the tracking mask (ablation)");
   v("masking.backtrack_keyframes", c.masking.backtrack_keyframes,

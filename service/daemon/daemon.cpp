@@ -63,6 +63,11 @@ void on_frame(Daemon::State& s, const FrameResult& r) {
   }
   s.watchdog.progress();
   s.publisher->pose(bus::PoseMessage{r.index, r.t_s, r.T_w_c, r.state});
+  if (r.prior_failed && !s.prior_error_logged.exchange(true)) {
+    spdlog::warn("masking.semantic failed on frame {}: its pixels are all used as static "
+                 "(further failures are not logged)",
+                 r.index);
+  }
   const bool lost = r.state == TrackingState::kLost;
   if (r.state == TrackingState::kNewSegment) {
     spdlog::warn(
@@ -171,6 +176,11 @@ std::optional<int> start(Daemon::State& s) {
       spdlog::warn("--resume: no snapshot to resume from ({}); starting a new map",
                    snap.error().to_string());
     }
+  }
+  // A model file that does not load is a bad config: say so now, not at the first frame.
+  if (const auto prior = make_semantic_prior(s.config.pipeline.masking); !prior) {
+    spdlog::error("bad config: {}", prior.error().detail);
+    return kExitConfig;
   }
   auto source = bus::open_any_source(s.config.source);
   if (!source) {

@@ -53,6 +53,7 @@ struct Daemon::State {
   std::atomic<bool> pipeline_failed{false};  // the source could not be reopened (loop)
   std::array<std::atomic<bool>, static_cast<size_t>(ErrorCode::kCount)> skip_logged{};
   std::atomic<bool> bus_error_logged{false};
+  std::atomic<bool> prior_error_logged{false};  // masking.semantic failed on a frame
 
   // Written by the pipeline thread, read by the main thread; guarded by `mutex`.
   std::mutex mutex;

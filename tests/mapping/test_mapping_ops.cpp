@@ -153,15 +153,16 @@ TEST(MappingLoss, ImageLossWeightsMasksAndSkipsInvalidDepth) {
   r.alpha = {1.0f, 1.0f, 1.0f};
   const ImageLossWeights w{0.8f, 0.3f};
   std::vector<float> v_color(9, 9.0f), v_depth(3, 9.0f), v_alpha(3, 9.0f);
-  const double loss = image_loss(r, f, f.weight, {}, w, v_color.data(), v_depth.data(), v_alpha.data());
+  const double loss =
+      image_loss(r, f, f.weight, {}, w, v_color.data(), v_depth.data(), v_alpha.data());
   const double expected = (0.8 * (0.1 + 0.1 + 0.0) / 3.0 + 0.3 * 0.5 + 0.8 * 0.2) / 3.0;
   EXPECT_NEAR(loss, expected, 1e-6);
   EXPECT_NEAR(v_color[0], 0.8f / 3.0f / 3.0f, 1e-7f);
   EXPECT_NEAR(v_color[1], -0.8f / 3.0f / 3.0f, 1e-7f);
   EXPECT_EQ(v_color[2], 0.0f);
   EXPECT_NEAR(v_depth[0], 0.3f / 3.0f, 1e-7f);
-  EXPECT_NEAR(v_alpha[0], -0.3f / 3.0f * 2.0f, 1e-7f);      // d|D - O D*|/dO = -D* sign
-  EXPECT_EQ(v_depth[1], 0.0f);                              // invalid observed depth
+  EXPECT_NEAR(v_alpha[0], -0.3f / 3.0f * 2.0f, 1e-7f);  // d|D - O D*|/dO = -D* sign
+  EXPECT_EQ(v_depth[1], 0.0f);                          // invalid observed depth
   EXPECT_EQ(v_alpha[1], 0.0f);
   for (int k = 6; k < 9; ++k) EXPECT_EQ(v_color[k], 0.0f);  // masked
   EXPECT_EQ(v_depth[2], 0.0f);

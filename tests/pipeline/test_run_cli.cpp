@@ -2,10 +2,9 @@
 
 #include <gtest/gtest.h>
 
-#include <opencv2/imgcodecs.hpp>
-
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "service/io/file_io.hpp"
 #include "service/io/map_file.hpp"
@@ -141,6 +140,17 @@ TEST(RunCli, BadConfigValueIsRejectedNamingTheField) {
                                true);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find("keyframes.max_interval"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out / "summary.json"));
+  // A semantic model that does not load stops the run at start-up, naming the field and file.
+  ASSERT_FALSE(write_file_atomic(out / "junk.onnx", "not a model"));
+  ASSERT_FALSE(write_file_atomic(out / "onnx.yaml", "masking:\n  semantic: \"onnx:" +
+                                                        (out / "junk.onnx").string() + "\"\n"));
+  const auto m = test::run_cli("run --source synthetic --frames 3 --config '" +
+                                   (out / "onnx.yaml").string() + "' --out '" + out.string() + "'",
+                               true);
+  EXPECT_EQ(m.exit_code, 2);
+  EXPECT_NE(m.output.find("masking.semantic"), std::string::npos) << m.output;
+  EXPECT_NE(m.output.find("junk.onnx"), std::string::npos) << m.output;
   EXPECT_FALSE(fs::exists(out / "summary.json"));
   fs::remove_all(out);
 }

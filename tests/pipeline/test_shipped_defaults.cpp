@@ -145,12 +145,13 @@ TEST(ShippedDefaults, MovingPersonLeavesNoGhostAndNoDrift) {
   ASSERT_FALSE(ghost.is_null() || ghost_ignored.is_null());
   const double residue = ghost.at("ghost_residue").get<double>();
   const double residue_ignored = ghost_ignored.at("ghost_residue").get<double>();
-  std::printf("ATE %.3f cm vs %.3f cm without the person (x%.2f); ghost residue %.2f %% of %lld "
-              "person pixels (mask ignored: %.2f %%, ATE %.3f cm); masked fraction %.3f\n",
-              100 * ate, 100 * ate_free, ate / ate_free, 100 * residue,
-              static_cast<long long>(ghost.at("person_pixels").get<int64_t>()),
-              100 * residue_ignored, 100 * ignored.at("ate").at("rmse_m").get<double>(),
-              with.at("masking").at("mean_masked_fraction").get<double>());
+  std::printf(
+      "ATE %.3f cm vs %.3f cm without the person (x%.2f); ghost residue %.2f %% of %lld "
+      "person pixels (mask ignored: %.2f %%, ATE %.3f cm); masked fraction %.3f\n",
+      100 * ate, 100 * ate_free, ate / ate_free, 100 * residue,
+      static_cast<long long>(ghost.at("person_pixels").get<int64_t>()), 100 * residue_ignored,
+      100 * ignored.at("ate").at("rmse_m").get<double>(),
+      with.at("masking").at("mean_masked_fraction").get<double>());
   EXPECT_LE(ate, 1.2 * ate_free);
   EXPECT_GT(ghost.at("person_pixels").get<int64_t>(), 10000);
   EXPECT_LE(residue, 0.01);

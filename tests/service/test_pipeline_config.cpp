@@ -19,7 +19,8 @@ namespace splatmap {
 namespace {
 
 namespace fs = std::filesystem;
-using Value = std::variant<int, uint32_t, int64_t, bool, float, double, std::string>;  // enums as int
+using Value =
+    std::variant<int, uint32_t, int64_t, bool, float, double, std::string>;  // enums as int
 using Fields = std::vector<std::pair<std::string, Value>>;
 
 const fs::path kSourceRoot = (fs::path(SPLATMAP_TEST_SOURCE_DIR) / "..").lexically_normal();
