@@ -26,6 +26,9 @@ ProcessedFrame ProcessedFrame::clone() const {
   return out;
 }
 
+namespace {
+
+/// Camera for an output of width w (pixel centres kept consistent as in PinholeCamera::scaled).
 PinholeCamera resized_camera(const PinholeCamera& in, int w, int h) {
   PinholeCamera out = in;
   const double sx = static_cast<double>(w) / in.width;
@@ -39,8 +42,6 @@ PinholeCamera resized_camera(const PinholeCamera& in, int w, int h) {
   out.distortion = {};
   return out;
 }
-
-namespace {
 
 /// Valid depths of a block that agree within this fraction of the nearest are averaged.
 constexpr float kBlockAgreeRel = 0.02f;

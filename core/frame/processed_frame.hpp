@@ -41,10 +41,6 @@ struct ProcessedFrame {
   ProcessedFrame clone() const;
 };
 
-/// The camera of an image resized to w x h (pixel centres kept consistent, as
-/// PinholeCamera::scaled); no distortion.
-PinholeCamera resized_camera(const PinholeCamera& in, int w, int h);
-
 /// Downscales (colour: area average; depth: per block, the mean of the valid samples when they lie
 /// on one surface, else the nearest one, so depth is never blended across edges; weight 0 where
 /// any sample of the block is masked) and converts `frame` into `out`, reusing out's buffers when
