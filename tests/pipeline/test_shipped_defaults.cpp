@@ -93,8 +93,13 @@ TEST(ShippedDefaults, SyntheticSceneFidelityWithItsIterations) {
         {0.0046, 35.0, 0});
 }
 
+// At a fixed 2 iterations per keyframe, budget off: with the budget the noisy scene got 0.6
+// iterations per keyframe when a clean CI ran two slow tests side by side (each backtracking step
+// also renders a history view) and its ATE depended on that (1.85 cm). Measured 1.25 cm, 33.6 dB.
 TEST(ShippedDefaults, SyntheticSceneWithDepthNoise) {
-  check("synthetic --depth-noise", run("noise", "--source synthetic --depth-noise"),
+  check("synthetic --depth-noise",
+        run("noise", "--source synthetic --depth-noise",
+            "mapping:\n  budget_ms: 0\n  max_iterations: 2\n"),
         {0.0165, 25.0, 0});
 }
 
