@@ -27,7 +27,8 @@ target_include_directories(splatmap_lcm_types SYSTEM INTERFACE ${_lcm_out})
 target_link_libraries(splatmap_lcm_types INTERFACE PkgConfig::LCM)
 
 idlc_generate(TARGET splatmap_dds_types
-  FILES dds/ros_pose.idl dds/ros_tf.idl dds/ros_point_cloud.idl dds/splatmap_msgs.idl
+  FILES dds/ros_pose.idl dds/ros_tf.idl dds/ros_point_cloud.idl dds/ros_image.idl
+    dds/splatmap_msgs.idl
   FEATURES case-sensitive
   DEFAULT_EXTENSIBILITY final
   NO_TYPE_INFO)

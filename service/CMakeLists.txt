@@ -26,6 +26,7 @@ add_library(splatmap_bus STATIC
   bus/dds_convert.cpp
   bus/dds_snapshot_convert.cpp
   bus/dds_bus.cpp
+  bus/mask_inbox.cpp
 )
 target_include_directories(splatmap_bus PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(splatmap_bus PUBLIC splatmap_core splatmap_drivers splatmap_lcm_types

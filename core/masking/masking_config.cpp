@@ -14,6 +14,7 @@ constexpr std::string_view kOnnxPrefix = "onnx:";
 SemanticSource MaskingConfig::semantic_source() const {
   if (semantic == "recording") return SemanticSource::kRecording;
   if (semantic == "hog") return SemanticSource::kHog;
+  if (semantic == "bus") return SemanticSource::kBus;
   if (semantic.starts_with(kOnnxPrefix)) return SemanticSource::kOnnx;
   return SemanticSource::kNone;
 }
@@ -30,7 +31,7 @@ Status MaskingConfig::validate() const {
   if (semantic_source() == SemanticSource::kNone && semantic != "none") {
     return Error{
         ErrorCode::kInvalidArgument,
-        "masking.semantic must be none, recording, onnx:PATH or hog, got '" + semantic + "'"};
+        "masking.semantic must be none, recording, bus, onnx:PATH or hog, got '" + semantic + "'"};
   }
   if (semantic_source() == SemanticSource::kOnnx && onnx_model().empty()) {
     return Error{ErrorCode::kInvalidArgument, "masking.semantic onnx needs a model: onnx:PATH"};

@@ -17,11 +17,12 @@ enum class SemanticSource : uint8_t {
   kRecording,  ///< the frame's own mask (a recording's mask/ folder, the LCM log's mask field)
   kOnnx,       ///< an ONNX segmentation model through OpenCV DNN (semantic_prior.hpp)
   kHog,        ///< OpenCV's HOG people detector, boxes as coarse masks (no model file)
+  kBus,        ///< an external segmenter's masks from the bus (splatmapd only: mask_inbox.hpp)
 };
 
 struct MaskingConfig {
   bool enabled = true;  ///< false: no mask at all (every pixel static, semantic prior ignored)
-  std::string semantic = "recording";  ///< M_sem: none, recording, onnx:PATH or hog
+  std::string semantic = "recording";  ///< M_sem: none, recording, bus, onnx:PATH or hog
   double onnx_threshold = 0.5;         ///< model output above this = dynamic, (0, 1)
   int dilation_px = 4;             ///< Eq. 2: square kernel of radius this, processing px (0 = off)
   double tau_map = 0.2;            ///< Eq. 7/13 visibility: render opacity above this, [0, 1)

@@ -108,6 +108,10 @@ Result<std::unique_ptr<SemanticPrior>> make_semantic_prior(const MaskingConfig& 
                                                  config.onnx_model() + "': " + e.what()};
       }
     }
+    case SemanticSource::kBus:
+      return Error{ErrorCode::kInvalidArgument,
+                   "masking.semantic: bus takes an external segmenter's masks from the bus, which "
+                   "only splatmapd reads; here use none, recording, hog or onnx:PATH"};
     case SemanticSource::kNone:
     case SemanticSource::kRecording:
       break;

@@ -1,7 +1,8 @@
 #pragma once
 // Built-in semantic priors M_sem computed from the frame itself (masking_config.hpp): an ONNX
-// segmentation model through OpenCV DNN, or OpenCV's HOG people detector. The other sources
-// (recording) arrive as the frame's own mask and need no code here.
+// segmentation model through OpenCV DNN, or OpenCV's HOG people detector. A recording's masks
+// arrive as the frame's own mask and need no code here; bus masks come from the daemon's
+// BusMaskPrior (service/bus/mask_inbox.hpp).
 //
 // ONNX contract: input 1 x 3 x H x W float RGB in [0, 1] at the processing resolution; output
 // 1 x 1 x h x w (or 1 x h x w) per-pixel probability that the pixel is dynamic, resized to
@@ -27,7 +28,8 @@ class SemanticPrior {
 };
 
 /// The prior of config.semantic: null for none and recording. Fails when the ONNX model
-/// cannot be loaded (the message names masking.semantic and the file).
+/// cannot be loaded (the message names masking.semantic and the file), and for bus (the daemon
+/// makes that one: service/bus/mask_inbox.hpp).
 Result<std::unique_ptr<SemanticPrior>> make_semantic_prior(const MaskingConfig& config);
 
 }  // namespace splatmap

@@ -108,7 +108,7 @@ compaction:
 
 masking:
   enabled: true                        # false: no mask at all (every pixel static, semantic prior ignored)
-  semantic: "recording"                # M_sem: none, recording, onnx:PATH or hog
+  semantic: "recording"                # M_sem: none, recording, bus, onnx:PATH or hog
   onnx_threshold: 0.5                  # model output above this = dynamic, (0, 1)
   dilation_px: 4                       # Eq. 2: square kernel of radius this, processing px (0 = off)
   tau_map: 0.2                         # Eq. 7/13 visibility: render opacity above this, [0, 1)

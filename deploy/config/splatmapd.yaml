@@ -164,7 +164,7 @@ pipeline:
     seed: 11                                    # random choices (deterministic)
   masking:
     enabled: true                               # false: no mask at all (every pixel static, semantic prior ignored)
-    semantic: "recording"                       # M_sem: none, recording, onnx:PATH or hog
+    semantic: "recording"                       # M_sem: none, recording, bus, onnx:PATH or hog
     onnx_threshold: 0.5                         # model output above this = dynamic, (0, 1)
     dilation_px: 4                              # Eq. 2: square kernel of radius this, processing px (0 = off)
     tau_map: 0.2                                # Eq. 7/13 visibility: render opacity above this, [0, 1)
@@ -201,6 +201,10 @@ bus:
     pose_reliable: true                         # RELIABLE pose writer (matches reliable and best-effort readers)
     pose_history: 10                            # KEEP_LAST depth of the pose writer (>= 1)
     snapshot_chunk_gaussians: 16384             # Gaussians per snapshot chunk (>= 1)
+    mask_topic: "rt/splatmap/dynamic_mask"      # Image masks read for semantic bus
+    mask_queue: 16                              # masks kept for matching to frames (>= 1)
+    mask_max_dt_ms: 5.0                         # a mask matches a frame within this of its stamp, ms, (0, 1000]
+    mask_wait_ms: 50.0                          # tracking waits this long at most for a frame's mask, ms, [0, 10000]
   lcm:
     enabled: true                               # publish on LCM
     required: false                             # false: if LCM cannot start, log it and run without; true: exit

@@ -3,6 +3,7 @@
 // own message types (dds_convert.cpp, lcm_convert.cpp).
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -21,6 +22,17 @@ struct PoseMessage {
   TrackingState state = TrackingState::kInitializing;
 };
 
+/// Dynamic-object masking in the status (core/masking).
+struct MaskingCounts {
+  double masked_fraction = 0.0;  ///< pixels M'_sem masked in the last tracked frame
+  double mask_iou = std::numeric_limits<double>::quiet_NaN();  ///< mean dynamic IoU of M'_sem
+                                                               ///< vs the source's masks
+  int64_t prior_failures = 0;  ///< frames whose semantic prior failed (bus: no mask in time)
+  int64_t masks_received = 0;  ///< masks read from the bus (masking.semantic bus)
+  int64_t masks_rejected = 0;  ///< bus messages that were not usable masks
+  int64_t breaker_trips = 0;   ///< keyframes whose geometric mask the circuit breaker turned off
+};
+
 /// Periodic daemon status (splatmap/status, SPLATMAP_STATUS).
 struct StatusMessage {
   double t_s = 0.0;          ///< capture time of the last tracked frame, seconds
@@ -36,6 +48,7 @@ struct StatusMessage {
   int64_t compactions = 0;  ///< map compaction runs
   int64_t throttled = 0;    ///< Gaussians expansion did not add because of the cap
   MapMemory map_memory;     ///< bytes that grow with the map, by owner (map_budget.hpp)
+  MaskingCounts masking;    ///< dynamic-object masking
   int64_t frames_read = 0;
   int64_t frames_skipped = 0;  ///< bad frames skipped by the source (corrupt, missing depth)
   int64_t frames_dropped = 0;  ///< frames dropped because tracking fell behind

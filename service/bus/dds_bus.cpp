@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <mutex>
+#include <sstream>
 #include <vector>
 
 #include "service/bus/dds_convert.hpp"
@@ -62,6 +63,39 @@ Result<dds_entity_t> create_writer(dds_entity_t participant, const dds_topic_des
   return writer;
 }
 
+/// Listener of the mask reader (Cyclone's receive thread): every sample into the inbox.
+void on_mask_data(dds_entity_t reader, void* arg) {
+  auto& inbox = *static_cast<MaskInbox*>(arg);
+  void* samples[1] = {nullptr};  // loaned by Cyclone
+  dds_sample_info_t infos[1];
+  while (dds_take(reader, samples, infos, 1, 1) > 0) {
+    if (infos[0].valid_data) {
+      const auto& image = *static_cast<const sensor_msgs_msg_dds__Image_*>(samples[0]);
+      if (Status bad = put_mask_image(image, inbox)) inbox.reject(bad->detail);
+    }
+    dds_return_loan(reader, samples, 1);
+    samples[0] = nullptr;
+  }
+}
+
+Result<dds_entity_t> create_mask_reader(dds_entity_t participant, const std::string& topic_name,
+                                        int depth, MaskInbox& inbox) {
+  const dds_entity_t topic = dds_create_topic(participant, &sensor_msgs_msg_dds__Image__desc,
+                                              topic_name.c_str(), nullptr, nullptr);
+  if (topic < 0) return dds_error("dds_create_topic " + topic_name, topic);
+  dds_qos_t* qos = dds_create_qos();
+  dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, kStreamMaxBlocking);
+  dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, depth);
+  dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
+  dds_listener_t* listener = dds_create_listener(&inbox);
+  dds_lset_data_available(listener, on_mask_data);
+  const dds_entity_t reader = dds_create_reader(participant, topic, qos, listener);
+  dds_delete_listener(listener);
+  dds_delete_qos(qos);
+  if (reader < 0) return dds_error("dds_create_reader " + topic_name, reader);
+  return reader;
+}
+
 Status write(dds_entity_t writer, const void* sample, const char* what) {
   const dds_return_t rc = dds_write(writer, sample);
   if (rc < 0) return dds_error(std::string("dds_write ") + what, rc);
@@ -82,6 +116,20 @@ Status DdsConfig::validate() const {
   if (snapshot_chunk_gaussians < 1) {
     return bad("bus.dds.snapshot_chunk_gaussians must be >= 1, got " +
                std::to_string(snapshot_chunk_gaussians));
+  }
+  if (mask_queue < 1) {
+    return bad("bus.dds.mask_queue must be >= 1, got " + std::to_string(mask_queue));
+  }
+  auto text = [](double v) {
+    std::ostringstream out;
+    out << v;
+    return out.str();
+  };
+  if (!(mask_max_dt_ms > 0.0 && mask_max_dt_ms <= 1000.0)) {
+    return bad("bus.dds.mask_max_dt_ms must be in (0, 1000], got " + text(mask_max_dt_ms));
+  }
+  if (!(mask_wait_ms >= 0.0 && mask_wait_ms <= 10000.0)) {
+    return bad("bus.dds.mask_wait_ms must be in [0, 10000], got " + text(mask_wait_ms));
   }
   if (map_frame.empty()) return bad("bus.dds.map_frame must not be empty");
   if (!tf_topic.empty() && camera_frame.empty()) {
@@ -147,7 +195,7 @@ Status DdsBus::Impl::dispose_chunks(uint32_t from, uint32_t to) {
   return std::nullopt;
 }
 
-Result<std::unique_ptr<DdsBus>> DdsBus::open(const DdsConfig& config) {
+Result<std::unique_ptr<DdsBus>> DdsBus::open(const DdsConfig& config, MaskInbox* masks) {
   if (Status bad = config.validate()) return *bad;
   auto impl = std::make_unique<Impl>();
   impl->config = config;
@@ -160,6 +208,11 @@ Result<std::unique_ptr<DdsBus>> DdsBus::open(const DdsConfig& config) {
                      rc);
   }
   if (Status bad = impl->create_writers()) return *bad;
+  if (masks != nullptr && !config.mask_topic.empty()) {
+    Result<dds_entity_t> r =
+        create_mask_reader(impl->participant, config.mask_topic, config.mask_queue, *masks);
+    if (!r) return r.error();
+  }
   return std::unique_ptr<DdsBus>(new DdsBus(std::move(impl)));
 }
 

@@ -8,6 +8,9 @@
 //   splatmap/status         splatmap::msg::Status
 //   splatmap/map_snapshot   splatmap::msg::MapSnapshotChunk, keyed by chunk_index, latched per
 //                           chunk; a reader assembles the chunks of one version (see the IDL)
+// and, when open() is given a MaskInbox (pipeline.masking.semantic: bus), one reader:
+//   rt/splatmap/dynamic_mask sensor_msgs/Image mono8 masks of an external segmenter, reliable,
+//                           volatile (mask_inbox.hpp; tests/interop/mask_publisher.py)
 // Every publish_* is safe to call from any thread (Cyclone writers are thread-safe); the daemon
 // calls them from its publisher threads, never from tracking.
 
@@ -17,6 +20,7 @@
 
 #include "core/common/status.hpp"
 #include "service/bus/bus_messages.hpp"
+#include "service/bus/mask_inbox.hpp"
 
 namespace splatmap::bus {
 
@@ -34,6 +38,10 @@ struct DdsConfig {
   bool pose_reliable = true;  ///< RELIABLE pose writer (matches reliable and best-effort readers)
   int pose_history = 10;      ///< KEEP_LAST depth of the pose writer (>= 1)
   int snapshot_chunk_gaussians = 16384;  ///< Gaussians per snapshot chunk (>= 1)
+  std::string mask_topic = "rt/splatmap/dynamic_mask";  ///< Image masks read for semantic bus
+  int mask_queue = 16;         ///< masks kept for matching to frames (>= 1)
+  double mask_max_dt_ms = 5.0;  ///< a mask matches a frame within this of its stamp, ms, (0, 1000]
+  double mask_wait_ms = 50.0;  ///< tracking waits this long at most for a frame's mask, ms, [0, 10000]
 
   /// Errors name the field ("bus.dds.pose_history must be >= 1, got 0").
   Status validate() const;
@@ -42,7 +50,9 @@ struct DdsConfig {
 class DdsBus {
  public:
   /// Creates the participant, topics and writers; the error says what failed (kIoError).
-  static Result<std::unique_ptr<DdsBus>> open(const DdsConfig& config);
+  /// With `masks` (which must outlive the bus), a reader on mask_topic fills it.
+  static Result<std::unique_ptr<DdsBus>> open(const DdsConfig& config,
+                                              MaskInbox* masks = nullptr);
   ~DdsBus();
   DdsBus(const DdsBus&) = delete;
   DdsBus& operator=(const DdsBus&) = delete;

@@ -150,6 +150,12 @@ splatmap_msg_Status to_dds_status(const StatusMessage& status) {
   msg.map_bytes_optimizer = status.map_memory.optimizer;
   msg.map_bytes_rasterizers = status.map_memory.rasterizers;
   msg.map_bytes_keyframes = status.map_memory.keyframes;
+  msg.masked_fraction = status.masking.masked_fraction;
+  msg.mask_iou = status.masking.mask_iou;
+  msg.prior_failures = status.masking.prior_failures;
+  msg.masks_received = status.masking.masks_received;
+  msg.masks_rejected = status.masking.masks_rejected;
+  msg.breaker_trips = status.masking.breaker_trips;
   msg.frames_read = status.frames_read;
   msg.frames_skipped = status.frames_skipped;
   msg.frames_dropped = status.frames_dropped;
@@ -186,6 +192,12 @@ StatusMessage from_dds_status(const splatmap_msg_Status& msg) {
   status.throttled = msg.throttled;
   status.map_memory = {msg.map_bytes_copies, msg.map_bytes_optimizer, msg.map_bytes_rasterizers,
                        msg.map_bytes_keyframes};
+  status.masking.masked_fraction = msg.masked_fraction;
+  status.masking.mask_iou = msg.mask_iou;
+  status.masking.prior_failures = msg.prior_failures;
+  status.masking.masks_received = msg.masks_received;
+  status.masking.masks_rejected = msg.masks_rejected;
+  status.masking.breaker_trips = msg.breaker_trips;
   status.frames_read = msg.frames_read;
   status.frames_skipped = msg.frames_skipped;
   status.frames_dropped = msg.frames_dropped;
@@ -197,6 +209,31 @@ StatusMessage from_dds_status(const splatmap_msg_Status& msg) {
   status.source = msg.source != nullptr ? msg.source : "";
   status.source_state = msg.source_state != nullptr ? msg.source_state : "";
   return status;
+}
+
+Status put_mask_image(const sensor_msgs_msg_dds__Image_& msg, MaskInbox& inbox) {
+  auto bad = [](const std::string& why) {
+    return Error{ErrorCode::kInvalidArgument, "dynamic mask image: " + why};
+  };
+  const std::string encoding = msg.encoding != nullptr ? msg.encoding : "";
+  if (encoding != "mono8" && encoding != "8UC1") {
+    return bad("encoding must be mono8 or 8UC1, got '" + encoding + "'");
+  }
+  if (msg.width == 0 || msg.height == 0 || msg.width > kMaxMaskSide || msg.height > kMaxMaskSide) {
+    return bad("size " + std::to_string(msg.width) + "x" + std::to_string(msg.height) +
+               " outside 1.." + std::to_string(kMaxMaskSide));
+  }
+  if (msg.step < msg.width) {
+    return bad("step " + std::to_string(msg.step) + " < width " + std::to_string(msg.width));
+  }
+  const uint64_t need = uint64_t{msg.step} * msg.height;
+  if (msg.data._length < need || msg.data._buffer == nullptr) {
+    return bad("data holds " + std::to_string(msg.data._length) + " bytes, step x height is " +
+               std::to_string(need));
+  }
+  inbox.put(from_ros_time(msg.header.stamp), static_cast<int>(msg.width),
+            static_cast<int>(msg.height), static_cast<int>(msg.step), msg.data._buffer);
+  return std::nullopt;
 }
 
 }  // namespace splatmap::bus

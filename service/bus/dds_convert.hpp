@@ -15,10 +15,12 @@
 #include "core/common/status.hpp"
 #include "core/geometry/se3.hpp"
 #include "core/map/gaussian_map.hpp"
+#include "ros_image.h"
 #include "ros_point_cloud.h"
 #include "ros_pose.h"
 #include "ros_tf.h"
 #include "service/bus/bus_messages.hpp"
+#include "service/bus/mask_inbox.hpp"
 #include "splatmap_msgs.h"
 
 namespace splatmap::bus {
@@ -62,6 +64,15 @@ sensor_msgs_msg_dds__PointCloud2_ to_point_cloud(const GaussianMap& map, double 
 splatmap_msg_Status to_dds_status(const StatusMessage& status);
 /// Status message of a received sample (t_s from the stamp, nanosecond resolution).
 StatusMessage from_dds_status(const splatmap_msg_Status& msg);
+
+/// Largest mask side the mask reader accepts, pixels (a bigger header is refused, not allocated).
+inline constexpr uint32_t kMaxMaskSide = 8192;
+
+/// Puts a sensor_msgs/Image mask (mono8 or 8UC1, non-zero = dynamic; ros_image.idl) into
+/// `inbox` at its header stamp. An image that is not such a mask (another encoding, a zero or
+/// oversized side, step < width, data shorter than step * height) is refused: the error says why
+/// and nothing is stored.
+Status put_mask_image(const sensor_msgs_msg_dds__Image_& msg, MaskInbox& inbox);
 
 /// Chunks of a snapshot of n Gaussians with `chunk_gaussians` (>= 1) per chunk; an empty map is
 /// one empty chunk.

@@ -94,6 +94,12 @@ splatmap_lcm::status_t to_lcm_status(const StatusMessage& s) {
   m.map_bytes_optimizer = s.map_memory.optimizer;
   m.map_bytes_rasterizers = s.map_memory.rasterizers;
   m.map_bytes_keyframes = s.map_memory.keyframes;
+  m.masked_fraction = s.masking.masked_fraction;
+  m.mask_iou = s.masking.mask_iou;
+  m.prior_failures = s.masking.prior_failures;
+  m.masks_received = s.masking.masks_received;
+  m.masks_rejected = s.masking.masks_rejected;
+  m.breaker_trips = s.masking.breaker_trips;
   m.frames_read = s.frames_read;
   m.frames_skipped = s.frames_skipped;
   m.frames_dropped = s.frames_dropped;
@@ -128,6 +134,12 @@ Result<StatusMessage> from_lcm_status(const splatmap_lcm::status_t& m) {
   s.throttled = m.throttled;
   s.map_memory = {m.map_bytes_copies, m.map_bytes_optimizer, m.map_bytes_rasterizers,
                   m.map_bytes_keyframes};
+  s.masking.masked_fraction = m.masked_fraction;
+  s.masking.mask_iou = m.mask_iou;
+  s.masking.prior_failures = m.prior_failures;
+  s.masking.masks_received = m.masks_received;
+  s.masking.masks_rejected = m.masks_rejected;
+  s.masking.breaker_trips = m.breaker_trips;
   s.frames_read = m.frames_read;
   s.frames_skipped = m.frames_skipped;
   s.frames_dropped = m.frames_dropped;

@@ -223,7 +223,7 @@ void visit_pipeline_config_fields(C& c, Visitor&& v) {
   // MaskingConfig, core/masking/masking_config.hpp
   v("masking.enabled", c.masking.enabled,
     "false: no mask at all (every pixel static, semantic prior ignored)");
-  v("masking.semantic", c.masking.semantic, "M_sem: none, recording, onnx:PATH or hog");
+  v("masking.semantic", c.masking.semantic, "M_sem: none, recording, bus, onnx:PATH or hog");
   v("masking.onnx_threshold", c.masking.onnx_threshold,
     "model output above this = dynamic, (0, 1)");
   v("masking.dilation_px", c.masking.dilation_px,

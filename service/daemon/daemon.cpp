@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include <cerrno>
+#include <cmath>
 #include <ctime>
 
 #include "service/bus/lcmlog_source.hpp"
@@ -22,20 +23,24 @@ sigset_t daemon_signals() {
 }
 
 /// Opens one bus; a failure stops the daemon only when the bus is required.
-template <class Bus, class Config>
-bool open_bus(const char* name, const Config& config, std::unique_ptr<Bus>& out) {
+/// A bus that feeds the pipeline (masking.semantic: bus) is required whatever `required` says.
+template <class Bus, class Config, class... Inputs>
+bool open_bus(const char* name, const Config& config, std::unique_ptr<Bus>& out,
+              Inputs*... inputs) {
   if (!config.enabled) {
     spdlog::info("{}: disabled in config", name);
     return true;
   }
-  auto bus = Bus::open(config);
+  auto bus = Bus::open(config, inputs...);
   if (bus) {
     out = std::move(bus).value();
     return true;
   }
-  if (config.required) {
-    spdlog::error("{}: cannot start: {} (required: bus.{}.required is true)", name,
-                  bus.error().to_string(), name);
+  const bool feeds = ((inputs != nullptr) || ... || false);
+  if (config.required || feeds) {
+    spdlog::error("{}: cannot start: {} (required: {})", name, bus.error().to_string(),
+                  feeds ? "pipeline.masking.semantic is bus"
+                        : fmt::format("bus.{}.required is true", name));
     return false;
   }
   spdlog::warn("{}: cannot start: {}; running without it", name, bus.error().to_string());
@@ -59,14 +64,20 @@ void on_frame(Daemon::State& s, const FrameResult& r) {
     ++s.frames_tracked;
     s.keyframes += r.is_keyframe ? 1 : 0;
     s.lost_frames += r.state == TrackingState::kLost ? 1 : 0;
+    s.masked_fraction = r.masked_fraction;
+    if (std::isfinite(r.prior_iou)) {
+      s.mask_iou_sum += r.prior_iou;
+      ++s.mask_iou_frames;
+    }
+    s.prior_failures += r.prior_failed ? 1 : 0;
     append_pose(s.trajectory, r);
   }
   s.watchdog.progress();
   s.publisher->pose(bus::PoseMessage{r.index, r.t_s, r.T_w_c, r.state});
   if (r.prior_failed && !s.prior_error_logged.exchange(true)) {
-    spdlog::warn("masking.semantic failed on frame {}: its pixels are all used as static "
-                 "(further failures are not logged)",
-                 r.index);
+    spdlog::warn("masking.semantic {} failed on frame {}: its pixels are all used as static "
+                 "(further failures are counted on the status topic as prior_failures)",
+                 s.config.pipeline.masking.semantic, r.index);
   }
   const bool lost = r.state == TrackingState::kLost;
   if (r.state == TrackingState::kNewSegment) {
@@ -95,6 +106,7 @@ void on_mapped(Daemon::State& s, const MappingResult& m) {
   const std::lock_guard<std::mutex> lock(s.mutex);
   s.map_cap = m.cap;
   s.throttled += m.throttled;
+  s.breaker_trips += m.breaker_tripped ? 1 : 0;
   s.map_memory = m.memory;
   for (const CompactionRun& c : m.compactions) {
     const auto level = s.compactions++ == 0 ? spdlog::level::info : spdlog::level::debug;
@@ -106,7 +118,13 @@ void on_mapped(Daemon::State& s, const MappingResult& m) {
 
 /// One pass over a source with a fresh pipeline (the first pass may resume a snapshot).
 void run_pass(Daemon::State& s, std::unique_ptr<FrameSource> source, bool first) {
-  auto pipeline = std::make_unique<SlamPipeline>(s.config.pipeline);
+  std::unique_ptr<SemanticPrior> prior;
+  if (s.masks) {
+    const bus::DdsConfig& d = s.config.dds;
+    prior = std::make_unique<bus::BusMaskPrior>(*s.masks, d.mask_max_dt_ms / 1000.0,
+                                                d.mask_wait_ms / 1000.0);
+  }
+  auto pipeline = std::make_unique<SlamPipeline>(s.config.pipeline, std::move(prior));
   if (first && s.resume_from) {
     const LoadedSnapshot& snap = *s.resume_from;
     pipeline->resume(snap.map, snap.manifest.last_T_w_c, snap.manifest.t_s);
@@ -178,7 +196,10 @@ std::optional<int> start(Daemon::State& s) {
     }
   }
   // A model file that does not load is a bad config: say so now, not at the first frame.
-  if (const auto prior = make_semantic_prior(s.config.pipeline.masking); !prior) {
+  const MaskingConfig& masking = s.config.pipeline.masking;
+  if (masking.enabled && masking.semantic_source() == SemanticSource::kBus) {
+    s.masks = std::make_unique<bus::MaskInbox>(s.config.dds.mask_queue);
+  } else if (const auto prior = make_semantic_prior(masking); !prior) {
     spdlog::error("bad config: {}", prior.error().detail);
     return kExitConfig;
   }
@@ -190,7 +211,8 @@ std::optional<int> start(Daemon::State& s) {
   }
   s.first_source = std::move(source).value();
   s.source_name = s.first_source->info().name;
-  if (!open_bus("dds", s.config.dds, s.dds) || !open_bus("lcm", s.config.lcm, s.lcm)) {
+  if (!open_bus("dds", s.config.dds, s.dds, s.masks.get()) ||
+      !open_bus("lcm", s.config.lcm, s.lcm)) {
     return kExitFailure;
   }
   std::vector<MessageSink*> sinks;

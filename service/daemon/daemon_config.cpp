@@ -110,6 +110,12 @@ Status DaemonConfig::validate() const {
   if (Status s = validate_runner(runner)) return s;
   if (Status s = in_section("pipeline.", pipeline.validate())) return s;
   if (Status s = dds.validate()) return s;
+  if (pipeline.masking.enabled && pipeline.masking.semantic_source() == SemanticSource::kBus &&
+      (!dds.enabled || dds.mask_topic.empty())) {
+    return invalid(
+        "pipeline.masking.semantic bus reads masks on DDS: it needs bus.dds.enabled true and a "
+        "bus.dds.mask_topic");
+  }
   if (Status s = lcm.validate()) return s;
   if (Status s = snapshots.validate()) return s;
   if (Status s = validate_publish(publish)) return s;

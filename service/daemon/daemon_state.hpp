@@ -38,6 +38,7 @@ struct Daemon::State {
   ProgressWatchdog watchdog;
   DaemonClock::time_point started = DaemonClock::now();
 
+  std::unique_ptr<bus::MaskInbox> masks;  // masking.semantic bus: filled by dds (outlives it)
   std::unique_ptr<bus::DdsBus> dds;
   std::unique_ptr<bus::LcmBus> lcm;
   std::vector<std::unique_ptr<MessageSink>> sinks;
@@ -67,17 +68,23 @@ struct Daemon::State {
   int64_t frames_tracked = 0;
   int64_t keyframes = 0;
   int64_t lost_frames = 0;
+  double masked_fraction = 0.0;  // of the last tracked frame
+  double mask_iou_sum = 0.0;     // over the frames with a reference mask
+  int64_t mask_iou_frames = 0;
+  int64_t prior_failures = 0;
   int64_t version_base = 0;  // map versions of earlier passes, so versions keep increasing
   Trajectory trajectory;
   // Written by the mapping thread (on_mapped), guarded by `mutex`.
   int64_t map_cap = 0;      // the cap in Gaussians in force (0 = none)
   int64_t compactions = 0;  // compaction runs
   int64_t throttled = 0;    // Gaussians expansion did not add because of the cap
+  int64_t breaker_trips = 0;  // keyframes whose M_geo the circuit breaker dropped
   MapMemory map_memory;     // bytes that grow with the map, after the last keyframe
 
   // Main thread only.
   int64_t errors = 0;  // snapshot writes that failed
   bool stall_logged = false;
+  bool mask_rejection_logged = false;
   int64_t status_frames = 0;
   DaemonClock::time_point status_time = started;
   int64_t published_version = 0;

@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <string>
 
@@ -32,6 +33,17 @@ void feed_watchdog(Daemon::State& s, DaemonClock::time_point now) {
     spdlog::error("pipeline made no progress for {:.0f} s: not feeding the systemd watchdog",
                   s.config.publish.stall_timeout_s);
   }
+}
+
+/// The masking counts worth a status line: what is non-zero, and bus masks when they are used.
+std::string masking_detail(const Daemon::State& s, const bus::MaskingCounts& c) {
+  std::string out;
+  if (s.masks) out += fmt::format(", {} bus masks", c.masks_received);
+  if (c.masks_rejected > 0) out += fmt::format(", {} refused", c.masks_rejected);
+  if (c.prior_failures > 0) out += fmt::format(", prior failed on {} frames", c.prior_failures);
+  if (std::isfinite(c.mask_iou)) out += fmt::format(", IoU {:.2f}", c.mask_iou);
+  if (c.breaker_trips > 0) out += fmt::format(", {} breaker trips", c.breaker_trips);
+  return out;
 }
 
 }  // namespace
@@ -85,6 +97,16 @@ bus::StatusMessage make_status(Daemon::State& s) {
   m.compactions = s.compactions;
   m.throttled = s.throttled;
   m.map_memory = s.map_memory;
+  m.masking.masked_fraction = s.masked_fraction;
+  if (s.mask_iou_frames > 0) {
+    m.masking.mask_iou = s.mask_iou_sum / static_cast<double>(s.mask_iou_frames);
+  }
+  m.masking.prior_failures = s.prior_failures;
+  m.masking.breaker_trips = s.breaker_trips;
+  if (s.masks) {
+    m.masking.masks_received = s.masks->received();
+    m.masking.masks_rejected = s.masks->rejected();
+  }
   m.publish_dropped = s.publisher ? s.publisher->dropped() : 0;
   m.errors = s.errors + (s.publisher ? s.publisher->errors() : 0);
   m.source = s.source_name;
@@ -97,6 +119,12 @@ bus::StatusMessage make_status(Daemon::State& s) {
 
 void publish_status(Daemon::State& s) {
   const bus::StatusMessage m = make_status(s);
+  if (m.masking.masks_rejected > 0 && !s.mask_rejection_logged) {
+    s.mask_rejection_logged = true;
+    spdlog::warn("{}: refused a message: {} (further ones are counted on the status topic as "
+                 "masks_rejected)",
+                 s.config.dds.mask_topic, s.masks->first_rejection());
+  }
   s.publisher->status(m);
   const int64_t cap = m.map_cap, compactions = m.compactions;
   const MapMemory& memory = m.map_memory;
@@ -104,12 +132,13 @@ void publish_status(Daemon::State& s) {
   spdlog::info(
       "status: frame {} {} {:.1f} fps (coverage {:.2f}, {} lost) | map {}/{} Gaussians v{}, {} "
       "compactions, {:.0f} MiB (copies {:.0f}, optimiser {:.0f}, rasterizers {:.0f}, keyframes "
-      "{:.0f}) | rss {:.0f} MiB | dropped {} frames, {} keyframes, {} messages | skipped {} | "
-      "errors {} | source {}",
+      "{:.0f}) | masked {:.0f} %{} | rss {:.0f} MiB | dropped {} frames, {} keyframes, {} "
+      "messages | skipped {} | errors {} | source {}",
       m.frame_index, tracking_state_name(m.state), m.fps, m.quality.coverage, m.lost_frames,
       m.map_size, cap > 0 ? std::to_string(cap) : "uncapped", m.map_version, compactions,
       memory.total() / kMiB, memory.map_copies / kMiB, memory.optimizer / kMiB,
-      memory.rasterizers / kMiB, memory.keyframes / kMiB, m.rss_mib, m.frames_dropped,
+      memory.rasterizers / kMiB, memory.keyframes / kMiB, 100.0 * m.masking.masked_fraction,
+      masking_detail(s, m.masking), m.rss_mib, m.frames_dropped,
       m.keyframes_dropped, m.publish_dropped, m.frames_skipped, m.errors, m.source_state);
   s.notifier.status(fmt::format("{} {:.1f} fps, map {} Gaussians, {:.0f} MiB",
                                 tracking_state_name(m.state), m.fps, m.map_size, m.rss_mib));

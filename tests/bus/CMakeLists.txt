@@ -9,7 +9,7 @@ add_custom_command(OUTPUT ${_ref_out}/bot_core/pose_t.hpp
 add_custom_target(splatmap_test_lcm_ref DEPENDS ${_ref_out}/bot_core/pose_t.hpp)
 
 splatmap_add_test(NAME splatmap_test_bus LABEL bus
-  SOURCES test_lcm_convert.cpp test_dds_convert.cpp
+  SOURCES test_lcm_convert.cpp test_dds_convert.cpp test_mask_inbox.cpp
   LIBS splatmap_bus)
 add_dependencies(splatmap_test_bus splatmap_test_lcm_ref)
 target_include_directories(splatmap_test_bus SYSTEM PRIVATE ${_ref_out})

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <thread>
 #include <vector>
 
 #include "service/bus/dds_bus.hpp"
@@ -135,6 +137,7 @@ TEST(DdsBus, StatusArrivesWithEveryField) {
   s.compactions = 3;
   s.throttled = 7;
   s.map_memory = {11, 22, 33, 44};
+  s.masking = {0.125, 0.75, 8, 300, 9, 10};
   s.frames_read = 100;
   s.frames_skipped = 2;
   s.frames_dropped = 3;
@@ -181,6 +184,12 @@ TEST(DdsBus, StatusArrivesWithEveryField) {
   EXPECT_EQ(r.map_memory.optimizer, s.map_memory.optimizer);
   EXPECT_EQ(r.map_memory.rasterizers, s.map_memory.rasterizers);
   EXPECT_EQ(r.map_memory.keyframes, s.map_memory.keyframes);
+  EXPECT_EQ(r.masking.masked_fraction, s.masking.masked_fraction);
+  EXPECT_EQ(r.masking.mask_iou, s.masking.mask_iou);
+  EXPECT_EQ(r.masking.prior_failures, s.masking.prior_failures);
+  EXPECT_EQ(r.masking.masks_received, s.masking.masks_received);
+  EXPECT_EQ(r.masking.masks_rejected, s.masking.masks_rejected);
+  EXPECT_EQ(r.masking.breaker_trips, s.masking.breaker_trips);
   EXPECT_EQ(r.frames_read, s.frames_read);
   EXPECT_EQ(r.frames_skipped, s.frames_skipped);
   EXPECT_EQ(r.frames_dropped, s.frames_dropped);
@@ -226,6 +235,12 @@ TEST(DdsConfig, ValidateNamesTheField) {
             "bus.dds.domain_id must be <= 232, got 300");
   EXPECT_EQ(message([](bus::DdsConfig& c) { c.map_frame = ""; }),
             "bus.dds.map_frame must not be empty");
+  EXPECT_EQ(message([](bus::DdsConfig& c) { c.mask_queue = 0; }),
+            "bus.dds.mask_queue must be >= 1, got 0");
+  EXPECT_EQ(message([](bus::DdsConfig& c) { c.mask_max_dt_ms = 0.0; }),
+            "bus.dds.mask_max_dt_ms must be in (0, 1000], got 0");
+  EXPECT_EQ(message([](bus::DdsConfig& c) { c.mask_wait_ms = -1.0; }),
+            "bus.dds.mask_wait_ms must be in [0, 10000], got -1");
   EXPECT_EQ(message([](bus::DdsConfig& c) { c.camera_frame = ""; }),
             "bus.dds.camera_frame must not be empty when bus.dds.tf_topic is set");
   EXPECT_EQ(message([](bus::DdsConfig& c) {
@@ -260,6 +275,61 @@ TEST(DdsBus, OpenFailureCarriesCycloneError) {
   EXPECT_NE(bus.error().detail.find("Error"), std::string::npos) << bus.error().detail;
   // The process can open a bus again with a good configuration.
   EXPECT_TRUE(bus::DdsBus::open(test::isolated_config(kDomain)));
+}
+
+}  // namespace
+}  // namespace splatmap
+
+namespace splatmap {
+namespace {
+
+// masking.semantic bus: a segmenter's sensor_msgs/Image on the mask topic reaches the inbox;
+// a message that is not a mask is counted, not stored.
+TEST(DdsBus, MaskReaderFillsTheInboxAndRefusesNonMasks) {
+  bus::DdsConfig config = test::isolated_config(kDomain);
+  config.mask_topic += "_" + std::to_string(getpid());
+  bus::MaskInbox inbox(4);
+  auto bus = bus::DdsBus::open(config, &inbox);
+  ASSERT_TRUE(bus) << bus.error().to_string();
+
+  Participant segmenter(kDomain);
+  ASSERT_GT(segmenter.id, 0);
+  const dds_entity_t topic = dds_create_topic(segmenter.id, &sensor_msgs_msg_dds__Image__desc,
+                                              config.mask_topic.c_str(), nullptr, nullptr);
+  ASSERT_GT(topic, 0);
+  dds_qos_t* qos = dds_create_qos();
+  dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+  const dds_entity_t writer = dds_create_writer(segmenter.id, topic, qos, nullptr);
+  dds_delete_qos(qos);
+  ASSERT_GT(writer, 0);
+  ASSERT_TRUE(test::wait_writer_matched(kDomain, config.mask_topic, 1, kTimeoutS));
+
+  std::vector<uint8_t> data(16 * 8, 0);
+  for (int y = 0; y < 8; ++y) data[static_cast<size_t>(y * 16 + 3)] = 255;  // column 3 dynamic
+  sensor_msgs_msg_dds__Image_ msg{};
+  msg.header.stamp = bus::to_ros_time(1305031236.5);
+  msg.header.frame_id = const_cast<char*>("camera");
+  msg.width = 16, msg.height = 8, msg.step = 16;
+  msg.encoding = const_cast<char*>("rgb8");  // refused
+  msg.data = {static_cast<uint32_t>(data.size()), static_cast<uint32_t>(data.size()), data.data(),
+              false};
+  ASSERT_GE(dds_write(writer, &msg), 0);
+  msg.encoding = const_cast<char*>("mono8");
+  ASSERT_GE(dds_write(writer, &msg), 0);
+
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while ((inbox.received() < 1 || inbox.rejected() < 1) &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_EQ(inbox.received(), 1);
+  EXPECT_EQ(inbox.rejected(), 1);
+  EXPECT_NE(inbox.first_rejection().find("encoding must be mono8"), std::string::npos)
+      << inbox.first_rejection();
+  cv::Mat out(8, 16, CV_32FC1, cv::Scalar(-1.0f));
+  ASSERT_TRUE(inbox.take(1305031236.5, 0.001, 0.0, out));
+  EXPECT_EQ(out.at<float>(5, 3), 0.0f);
+  EXPECT_EQ(out.at<float>(5, 4), 1.0f);
 }
 
 }  // namespace

@@ -45,6 +45,7 @@ bus::StatusMessage test_status() {
   s.rss_mib = 812.5;
   s.map_cap = 150000, s.compactions = 4, s.throttled = 12;
   s.map_memory = {1 << 20, 2 << 20, 3 << 20, 4 << 20};
+  s.masking = {0.125, 0.75, 8, 300, 9, 10};
   s.frames_read = 430, s.frames_skipped = 2, s.frames_dropped = 3, s.keyframes = 40;
   s.keyframes_dropped = 1, s.lost_frames = 5, s.publish_dropped = 6, s.errors = 7;
   s.source = "tum:/data/fr1_desk";
@@ -107,6 +108,12 @@ TEST(LcmMessages, StatusOverMemqIsExact) {
   EXPECT_EQ(got->map_memory.optimizer, sent.map_memory.optimizer);
   EXPECT_EQ(got->map_memory.rasterizers, sent.map_memory.rasterizers);
   EXPECT_EQ(got->map_memory.keyframes, sent.map_memory.keyframes);
+  EXPECT_EQ(got->masking.masked_fraction, sent.masking.masked_fraction);
+  EXPECT_EQ(got->masking.mask_iou, sent.masking.mask_iou);
+  EXPECT_EQ(got->masking.prior_failures, sent.masking.prior_failures);
+  EXPECT_EQ(got->masking.masks_received, sent.masking.masks_received);
+  EXPECT_EQ(got->masking.masks_rejected, sent.masking.masks_rejected);
+  EXPECT_EQ(got->masking.breaker_trips, sent.masking.breaker_trips);
   EXPECT_EQ(got->frames_read, sent.frames_read);
   EXPECT_EQ(got->frames_skipped, sent.frames_skipped);
   EXPECT_EQ(got->frames_dropped, sent.frames_dropped);

@@ -43,6 +43,12 @@ nlohmann::json expected_status(const splatmap_lcm::status_t& s) {
           {"map_bytes_optimizer", s.map_bytes_optimizer},
           {"map_bytes_rasterizers", s.map_bytes_rasterizers},
           {"map_bytes_keyframes", s.map_bytes_keyframes},
+          {"masked_fraction", s.masked_fraction},
+          {"mask_iou", s.mask_iou},
+          {"prior_failures", s.prior_failures},
+          {"masks_received", s.masks_received},
+          {"masks_rejected", s.masks_rejected},
+          {"breaker_trips", s.breaker_trips},
           {"frames_read", s.frames_read},
           {"frames_skipped", s.frames_skipped},
           {"frames_dropped", s.frames_dropped},
@@ -88,6 +94,7 @@ TEST(LcmPython, DaemonLogDecodesInPypiLcm) {
   status.t_s = pose.t_s, status.uptime_s = 3.5, status.frame_index = 7, status.fps = 28.5;
   status.state = TrackingState::kLost, status.quality.inlier_ratio = 0.625;
   status.map_size = 10, status.map_version = 2, status.frames_skipped = 1, status.errors = 4;
+  status.masking = {0.25, 0.5, 1, 2, 3, 4};
   status.source = "lcmlog:/tmp/x.lcmlog", status.source_state = "streaming";
   const bus::MapMessage map{2, 1305031236.1, std::make_shared<GaussianMap>(test::test_map(10, 1))};
   {

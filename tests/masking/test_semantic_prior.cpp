@@ -96,8 +96,11 @@ TEST(SemanticPrior, BadModelFileIsAClearError) {
   config.semantic = "onnx:";
   ASSERT_TRUE(config.validate().has_value());
   EXPECT_NE(config.validate()->detail.find("masking.semantic"), std::string::npos);
-  config.semantic = "bus";  // masks from the bus are not implemented
-  ASSERT_TRUE(config.validate().has_value());
+  config.semantic = "bus";  // valid, but only the daemon reads the bus
+  EXPECT_EQ(config.validate(), std::nullopt);
+  const Result<std::unique_ptr<SemanticPrior>> offline = make_semantic_prior(config);
+  ASSERT_FALSE(offline.ok());
+  EXPECT_NE(offline.error().detail.find("only splatmapd"), std::string::npos);
   config.semantic = "yolo";
   ASSERT_TRUE(config.validate().has_value());
   EXPECT_NE(config.validate()->detail.find("'yolo'"), std::string::npos);

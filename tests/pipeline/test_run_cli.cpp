@@ -152,6 +152,14 @@ TEST(RunCli, BadConfigValueIsRejectedNamingTheField) {
   EXPECT_NE(m.output.find("masking.semantic"), std::string::npos) << m.output;
   EXPECT_NE(m.output.find("junk.onnx"), std::string::npos) << m.output;
   EXPECT_FALSE(fs::exists(out / "summary.json"));
+  // Bus masks are the daemon's: splatmap run says so instead of running unmasked.
+  ASSERT_FALSE(write_file_atomic(out / "bus.yaml", "masking:\n  semantic: bus\n"));
+  const auto b = test::run_cli("run --source synthetic --frames 3 --config '" +
+                                   (out / "bus.yaml").string() + "' --out '" + out.string() + "'",
+                               true);
+  EXPECT_EQ(b.exit_code, 2);
+  EXPECT_NE(b.output.find("only splatmapd reads"), std::string::npos) << b.output;
+  EXPECT_FALSE(fs::exists(out / "summary.json"));
   fs::remove_all(out);
 }
 
