@@ -203,8 +203,8 @@ bus:
     snapshot_chunk_gaussians: 16384             # Gaussians per snapshot chunk (>= 1)
     mask_topic: "rt/splatmap/dynamic_mask"      # Image masks read for semantic bus
     mask_queue: 16                              # masks kept for matching to frames (>= 1)
-    mask_max_dt_ms: 5.0                         # a mask matches a frame within this of its stamp, ms, (0, 1000]
-    mask_wait_ms: 50.0                          # tracking waits this long at most for a frame's mask, ms, [0, 10000]
+    mask_max_dt_ms: 5.0                         # mask-to-frame stamp tolerance, ms, (0, 1000]
+    mask_wait_ms: 50.0                          # longest wait of tracking for a mask, ms, [0, 10000]
   lcm:
     enabled: true                               # publish on LCM
     required: false                             # false: if LCM cannot start, log it and run without; true: exit

@@ -37,11 +37,11 @@ struct DdsConfig {
   std::string camera_frame = "camera";                      ///< child frame id of the tf
   bool pose_reliable = true;  ///< RELIABLE pose writer (matches reliable and best-effort readers)
   int pose_history = 10;      ///< KEEP_LAST depth of the pose writer (>= 1)
-  int snapshot_chunk_gaussians = 16384;  ///< Gaussians per snapshot chunk (>= 1)
+  int snapshot_chunk_gaussians = 16384;                 ///< Gaussians per snapshot chunk (>= 1)
   std::string mask_topic = "rt/splatmap/dynamic_mask";  ///< Image masks read for semantic bus
-  int mask_queue = 16;         ///< masks kept for matching to frames (>= 1)
-  double mask_max_dt_ms = 5.0;  ///< a mask matches a frame within this of its stamp, ms, (0, 1000]
-  double mask_wait_ms = 50.0;  ///< tracking waits this long at most for a frame's mask, ms, [0, 10000]
+  int mask_queue = 16;          ///< masks kept for matching to frames (>= 1)
+  double mask_max_dt_ms = 5.0;  ///< mask-to-frame stamp tolerance, ms, (0, 1000]
+  double mask_wait_ms = 50.0;   ///< longest wait of tracking for a mask, ms, [0, 10000]
 
   /// Errors name the field ("bus.dds.pose_history must be >= 1, got 0").
   Status validate() const;
@@ -51,8 +51,7 @@ class DdsBus {
  public:
   /// Creates the participant, topics and writers; the error says what failed (kIoError).
   /// With `masks` (which must outlive the bus), a reader on mask_topic fills it.
-  static Result<std::unique_ptr<DdsBus>> open(const DdsConfig& config,
-                                              MaskInbox* masks = nullptr);
+  static Result<std::unique_ptr<DdsBus>> open(const DdsConfig& config, MaskInbox* masks = nullptr);
   ~DdsBus();
   DdsBus(const DdsBus&) = delete;
   DdsBus& operator=(const DdsBus&) = delete;

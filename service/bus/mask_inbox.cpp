@@ -1,9 +1,8 @@
 #include "service/bus/mask_inbox.hpp"
 
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 
 namespace splatmap::bus {
 namespace {

@@ -14,10 +14,9 @@
 #include <condition_variable>
 #include <cstdint>
 #include <mutex>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "core/masking/semantic_prior.hpp"
 

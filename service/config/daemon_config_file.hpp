@@ -173,10 +173,9 @@ void visit_daemon_config_fields(C& c, Visitor&& v) {
     "Gaussians per snapshot chunk (>= 1)");
   v("bus.dds.mask_topic", c.dds.mask_topic, "Image masks read for semantic bus");
   v("bus.dds.mask_queue", c.dds.mask_queue, "masks kept for matching to frames (>= 1)");
-  v("bus.dds.mask_max_dt_ms", c.dds.mask_max_dt_ms,
-    "a mask matches a frame within this of its stamp, ms, (0, 1000]");
+  v("bus.dds.mask_max_dt_ms", c.dds.mask_max_dt_ms, "mask-to-frame stamp tolerance, ms, (0, 1000]");
   v("bus.dds.mask_wait_ms", c.dds.mask_wait_ms,
-    "tracking waits this long at most for a frame's mask, ms, [0, 10000]");
+    "longest wait of tracking for a mask, ms, [0, 10000]");
   // bus::LcmConfig, service/bus/lcm_bus.hpp
   v("bus.lcm.enabled", c.lcm.enabled, "publish on LCM");
   v("bus.lcm.required", c.lcm.required,

@@ -38,9 +38,9 @@ bool open_bus(const char* name, const Config& config, std::unique_ptr<Bus>& out,
   }
   const bool feeds = ((inputs != nullptr) || ... || false);
   if (config.required || feeds) {
-    spdlog::error("{}: cannot start: {} (required: {})", name, bus.error().to_string(),
-                  feeds ? "pipeline.masking.semantic is bus"
-                        : fmt::format("bus.{}.required is true", name));
+    spdlog::error(
+        "{}: cannot start: {} (required: {})", name, bus.error().to_string(),
+        feeds ? "pipeline.masking.semantic is bus" : fmt::format("bus.{}.required is true", name));
     return false;
   }
   spdlog::warn("{}: cannot start: {}; running without it", name, bus.error().to_string());
@@ -75,9 +75,10 @@ void on_frame(Daemon::State& s, const FrameResult& r) {
   s.watchdog.progress();
   s.publisher->pose(bus::PoseMessage{r.index, r.t_s, r.T_w_c, r.state});
   if (r.prior_failed && !s.prior_error_logged.exchange(true)) {
-    spdlog::warn("masking.semantic {} failed on frame {}: its pixels are all used as static "
-                 "(further failures are counted on the status topic as prior_failures)",
-                 s.config.pipeline.masking.semantic, r.index);
+    spdlog::warn(
+        "masking.semantic {} failed on frame {}: its pixels are all used as static "
+        "(further failures are counted on the status topic as prior_failures)",
+        s.config.pipeline.masking.semantic, r.index);
   }
   const bool lost = r.state == TrackingState::kLost;
   if (r.state == TrackingState::kNewSegment) {

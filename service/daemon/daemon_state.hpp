@@ -75,11 +75,11 @@ struct Daemon::State {
   int64_t version_base = 0;  // map versions of earlier passes, so versions keep increasing
   Trajectory trajectory;
   // Written by the mapping thread (on_mapped), guarded by `mutex`.
-  int64_t map_cap = 0;      // the cap in Gaussians in force (0 = none)
-  int64_t compactions = 0;  // compaction runs
-  int64_t throttled = 0;    // Gaussians expansion did not add because of the cap
+  int64_t map_cap = 0;        // the cap in Gaussians in force (0 = none)
+  int64_t compactions = 0;    // compaction runs
+  int64_t throttled = 0;      // Gaussians expansion did not add because of the cap
   int64_t breaker_trips = 0;  // keyframes whose M_geo the circuit breaker dropped
-  MapMemory map_memory;     // bytes that grow with the map, after the last keyframe
+  MapMemory map_memory;       // bytes that grow with the map, after the last keyframe
 
   // Main thread only.
   int64_t errors = 0;  // snapshot writes that failed

@@ -121,9 +121,10 @@ void publish_status(Daemon::State& s) {
   const bus::StatusMessage m = make_status(s);
   if (m.masking.masks_rejected > 0 && !s.mask_rejection_logged) {
     s.mask_rejection_logged = true;
-    spdlog::warn("{}: refused a message: {} (further ones are counted on the status topic as "
-                 "masks_rejected)",
-                 s.config.dds.mask_topic, s.masks->first_rejection());
+    spdlog::warn(
+        "{}: refused a message: {} (further ones are counted on the status topic as "
+        "masks_rejected)",
+        s.config.dds.mask_topic, s.masks->first_rejection());
   }
   s.publisher->status(m);
   const int64_t cap = m.map_cap, compactions = m.compactions;
@@ -138,8 +139,8 @@ void publish_status(Daemon::State& s) {
       m.map_size, cap > 0 ? std::to_string(cap) : "uncapped", m.map_version, compactions,
       memory.total() / kMiB, memory.map_copies / kMiB, memory.optimizer / kMiB,
       memory.rasterizers / kMiB, memory.keyframes / kMiB, 100.0 * m.masking.masked_fraction,
-      masking_detail(s, m.masking), m.rss_mib, m.frames_dropped,
-      m.keyframes_dropped, m.publish_dropped, m.frames_skipped, m.errors, m.source_state);
+      masking_detail(s, m.masking), m.rss_mib, m.frames_dropped, m.keyframes_dropped,
+      m.publish_dropped, m.frames_skipped, m.errors, m.source_state);
   s.notifier.status(fmt::format("{} {:.1f} fps, map {} Gaussians, {:.0f} MiB",
                                 tracking_state_name(m.state), m.fps, m.map_size, m.rss_mib));
 }

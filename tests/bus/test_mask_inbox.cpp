@@ -109,8 +109,8 @@ TEST(MaskInbox, PriorFailsWithAllStaticWhenNoMaskMatches) {
   EXPECT_EQ(mask.at<float>(1, 3), 1.0f);
 }
 
-sensor_msgs_msg_dds__Image_ image(std::vector<uint8_t>& data, uint32_t w, uint32_t h,
-                                  uint32_t step, const char* encoding) {
+sensor_msgs_msg_dds__Image_ image(std::vector<uint8_t>& data, uint32_t w, uint32_t h, uint32_t step,
+                                  const char* encoding) {
   sensor_msgs_msg_dds__Image_ msg{};
   msg.header.stamp = bus::to_ros_time(7.25);
   msg.width = w, msg.height = h, msg.step = step;

@@ -52,3 +52,13 @@ add_test(NAME interop_daemon
     --work-dir "${CMAKE_CURRENT_BINARY_DIR}/daemon-check")
 set_tests_properties(interop_daemon PROPERTIES LABELS bus TIMEOUT 300
   ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/deploy/cyclonedds/loopback.xml")
+
+# Bus masks end to end: mask_publisher.py (the example segmenter client) feeds splatmapd's
+# masking.semantic bus over Cyclone DDS on loopback while it replays a recorded walking person;
+# the daemon's LCM status must count every mask and report the IoU against the ground truth.
+add_test(NAME interop_mask_bus
+  COMMAND "${SPLATMAP_PYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/run_mask_bus_check.py"
+    --daemon "$<TARGET_FILE:splatmapd>" --splatmap "$<TARGET_FILE:splatmap>"
+    --types "${SPLATMAP_INTEROP_TYPES_DIR}" --work-dir "${CMAKE_CURRENT_BINARY_DIR}/mask-bus-check")
+set_tests_properties(interop_mask_bus PROPERTIES LABELS bus TIMEOUT 300
+  ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/deploy/cyclonedds/loopback.xml")

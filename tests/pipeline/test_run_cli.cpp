@@ -143,8 +143,8 @@ TEST(RunCli, BadConfigValueIsRejectedNamingTheField) {
   EXPECT_FALSE(fs::exists(out / "summary.json"));
   // A semantic model that does not load stops the run at start-up, naming the field and file.
   ASSERT_FALSE(write_file_atomic(out / "junk.onnx", "not a model"));
-  ASSERT_FALSE(write_file_atomic(out / "onnx.yaml", "masking:\n  semantic: \"onnx:" +
-                                                        (out / "junk.onnx").string() + "\"\n"));
+  ASSERT_FALSE(write_file_atomic(
+      out / "onnx.yaml", "masking:\n  semantic: \"onnx:" + (out / "junk.onnx").string() + "\"\n"));
   const auto m = test::run_cli("run --source synthetic --frames 3 --config '" +
                                    (out / "onnx.yaml").string() + "' --out '" + out.string() + "'",
                                true);
