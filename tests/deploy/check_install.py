@@ -67,7 +67,7 @@ def check(args: argparse.Namespace) -> list[str]:
     verify = subprocess.run(["sh", str(HERE / "verify_unit.sh"), str(redirected)],
                             capture_output=True, text=True)
     print(verify.stdout, end="")
-    if verify.returncode not in (0, 77):
+    if verify.returncode not in (0, 77):  # 77: skipped (verify_unit.sh fails instead in CI)
         errors.append("installed unit fails systemd-analyze verify")
     return errors
 

@@ -3,15 +3,22 @@
 # splatmap_interop_types generates their message types from the same definitions as the daemon:
 #   ${SPLATMAP_INTEROP_TYPES_DIR}   idlc -l py packages (geometry_msgs, splatmap, ...) and
 #                                   lcm-gen -p packages (splatmap_lcm)
-# It needs SPLATMAP_PYTHON with cyclonedds 0.10.2 (deploy/install-deps.sh builds it into .venv);
-# without it the clients are not set up and their tests are not registered.
+# It needs SPLATMAP_PYTHON with cyclonedds 0.10.2 (deploy/install-deps.sh builds it into .venv).
+# Without it: under CI=true configuring fails; otherwise one test, interop_prerequisites, stands
+# for the others and is reported skipped, saying what is missing.
 execute_process(
   COMMAND "${SPLATMAP_PYTHON}" -c
     "import importlib.metadata as m, sys; import cyclonedds, lcm, numpy; sys.exit(m.version('cyclonedds') != '0.10.2')"
   RESULT_VARIABLE _interop_python_ok OUTPUT_QUIET ERROR_QUIET)
 if(NOT _interop_python_ok EQUAL 0)
-  message(STATUS "interop: ${SPLATMAP_PYTHON} lacks cyclonedds 0.10.2, lcm or numpy "
-    "(deploy/install-deps.sh): Python bus clients not set up")
+  set(_why "${SPLATMAP_PYTHON} lacks cyclonedds 0.10.2, lcm or numpy (deploy/install-deps.sh)")
+  if("$ENV{CI}" STREQUAL "true")
+    message(FATAL_ERROR "interop: CI=true and a prerequisite is missing: ${_why}")
+  endif()
+  message(WARNING "interop: ${_why}: the interop tests are reported skipped")
+  add_test(NAME interop_prerequisites
+    COMMAND sh -c "echo 'SKIP: ${_why}'; exit 77")
+  set_tests_properties(interop_prerequisites PROPERTIES LABELS bus SKIP_RETURN_CODE 77)
   return()
 endif()
 

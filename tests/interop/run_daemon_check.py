@@ -147,6 +147,9 @@ def run_processes(args, work: Path, domain: int, children: list) -> int:
         peer = start("cdds11_peer", [args.cdds11_python, str(HERE / "cdds11_peer.py"),
                                      "--domain", str(domain), "--seconds", str(PEER_SECONDS),
                                      "--min-poses", str(PEER_MIN_POSES)])
+    elif os.environ.get("CI") == "true":
+        raise Failed(f"CI=true and {args.cdds11_python} is missing: the Cyclone 11 peer cannot "
+                     "run (deploy/install-deps.sh creates .venv-cdds11)")
     else:
         print(f"note: {args.cdds11_python} missing, Cyclone 11 peer not run "
               "(deploy/install-deps.sh creates .venv-cdds11)")

@@ -59,6 +59,9 @@ def check(args, work: Path, domain: int) -> list[str]:
         if Path(args.cdds11_python).exists():
             peer = start([args.cdds11_python, str(HERE / "cdds11_peer.py"), "--domain", str(domain),
                           "--seconds", "3", "--min-poses", "10"])
+        elif os.environ.get("CI") == "true":
+            errors.append(f"CI=true and {args.cdds11_python} is missing: the Cyclone 11 peer "
+                          "cannot run (deploy/install-deps.sh creates .venv-cdds11)")
         else:
             print(f"note: {args.cdds11_python} missing, Cyclone 11 peer not run "
                   "(deploy/install-deps.sh creates .venv-cdds11)")

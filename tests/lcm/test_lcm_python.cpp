@@ -10,6 +10,7 @@
 #include "service/bus/lcm_convert.hpp"
 #include "tests/lcm/lcm_test_util.hpp"
 #include "tests/support/cli_runner.hpp"
+#include "tests/support/skip.hpp"
 
 namespace splatmap {
 namespace {
@@ -78,9 +79,9 @@ nlohmann::json expected_map(const bus::MapMessage& m, int chunk_count) {
 
 TEST(LcmPython, DaemonLogDecodesInPypiLcm) {
   const std::string python = SPLATMAP_PYTHON;
-  if (python.empty()) GTEST_SKIP() << "SPLATMAP_PYTHON is not set (configure with it)";
+  if (python.empty()) SPLATMAP_SKIP_OR_FAIL("SPLATMAP_PYTHON is not set (configure with it)");
   if (test::run_shell("'" + python + "' -c 'import lcm' 2>&1").exit_code != 0) {
-    GTEST_SKIP() << "'import lcm' fails in " << python << " (pip install lcm)";
+    SPLATMAP_SKIP_OR_FAIL("'import lcm' fails in " << python << " (deploy/install-deps.sh)");
   }
   const std::filesystem::path dir = test::temp_path("python");
   std::filesystem::create_directories(dir);
