@@ -66,6 +66,7 @@ struct RunLog {
   // Masking (tracking side: prior_*; mapping side, under map_log_mutex: the rest).
   std::vector<double> prior_masked, prior_iou, keyframe_masked, keyframe_iou;
   int64_t prior_failures = 0, breaker_trips = 0, backtrack_views = 0;
+  double peak_prior_masked = 0.0, peak_geometric_dynamic = 0.0;  // the largest of one frame
   double cumulative_gaussians = 0.0;  // sum over frames of the tracked map's size
   std::vector<StateMark> states;      // report.png
 };
@@ -83,9 +84,11 @@ nlohmann::json masking_json(const PipelineConfig& config, const RunLog& log) {
           {"semantic", config.masking.semantic},
           {"mean_masked_fraction", mean_of(log.keyframe_masked)},
           {"breaker_trips", log.breaker_trips},
+          {"peak_geometric_dynamic_fraction", log.peak_geometric_dynamic},
           {"mask_iou", mean_or_null(log.keyframe_iou)},
           {"prior_iou", mean_or_null(log.prior_iou)},
           {"prior_masked_fraction", mean_of(log.prior_masked)},
+          {"peak_prior_masked_fraction", log.peak_prior_masked},
           {"prior_failures", log.prior_failures},
           {"backtrack_views", log.backtrack_views}};
 }
@@ -128,6 +131,7 @@ void log_mapping(const MappingResult& m, RunLog& log) {
   log.keyframe_masked.push_back(m.masked_fraction);
   if (!std::isnan(m.mask_iou)) log.keyframe_iou.push_back(m.mask_iou);
   log.breaker_trips += m.breaker_tripped;
+  log.peak_geometric_dynamic = std::max(log.peak_geometric_dynamic, m.geometric_dynamic_fraction);
   log.backtrack_views += m.backtrack_views;
   for (const CompactionRun& c : m.compactions) {
     log.compaction_ms.push_back(c.time_ms);
@@ -178,6 +182,7 @@ SlamRunner::ResultCallback make_result_callback(const RunOptions& o, RunLog& log
     log.cumulative_gaussians += static_cast<double>(r.map_size);
     log.states.push_back({r.t_s, r.state});
     log.prior_masked.push_back(r.masked_fraction);
+    log.peak_prior_masked = std::max(log.peak_prior_masked, r.masked_fraction);
     if (!std::isnan(r.prior_iou)) log.prior_iou.push_back(r.prior_iou);
     log.prior_failures += r.prior_failed;
     log.frames_csv += fmt::format(

@@ -163,6 +163,26 @@ TEST(ShippedDefaults, MovingPersonLeavesNoGhostAndNoDrift) {
   EXPECT_GT(residue_ignored, 2.0 * residue);
 }
 
+// The person walks up to the camera until it fills most of the view (--person-approach):
+// tracking keeps the static pixels that remain (it takes M'_sem, not the geometric mask) and
+// is neither lost nor drifts. The geometric mask's dynamic ratio stays below tau_break here
+// (printed): the corrected check flags only what moved between window keyframes.
+TEST(ShippedDefaults, PersonFillingTheViewStarvesNothing) {
+  const std::string yaml = "mapping:\n  budget_ms: 0\n  max_iterations: 3\n";
+  const nlohmann::json walk_up = run("walk_up", "--source synthetic --person-approach", yaml);
+  check("synthetic, person walking up to the camera", walk_up, {0.012, 0.0, 0});
+  ASSERT_FALSE(walk_up.is_null());
+  const nlohmann::json& m = walk_up.at("masking");
+  const double peak_prior = m.at("peak_prior_masked_fraction").get<double>();
+  std::printf(
+      "person masked in up to %.0f %% of a frame; geometric dynamic ratio up to %.2f; "
+      "%lld breaker trips; ATE %.3f cm\n",
+      100 * peak_prior, m.at("peak_geometric_dynamic_fraction").get<double>(),
+      static_cast<long long>(m.at("breaker_trips").get<int64_t>()),
+      100 * walk_up.at("ate").at("rmse_m").get<double>());
+  EXPECT_GT(peak_prior, 0.75) << "the person no longer fills most of the view";
+}
+
 TEST(ShippedDefaults, TumSlice) {
   SKIP_WITHOUT_DATA(kTumSlice);
   check("TUM slice", run("tum", "--source tum:" + test::data_path(kTumSlice).string()),
