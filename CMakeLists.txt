@@ -16,4 +16,8 @@ if(SPLATMAP_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 
+if(SPLATMAP_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
+
 include(SplatmapSummary)

@@ -69,3 +69,13 @@ add_test(NAME interop_mask_bus
     --types "${SPLATMAP_INTEROP_TYPES_DIR}" --work-dir "${CMAKE_CURRENT_BINARY_DIR}/mask-bus-check")
 set_tests_properties(interop_mask_bus PROPERTIES LABELS bus TIMEOUT 300
   ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/deploy/cyclonedds/loopback.xml")
+
+# Hostile peers: splatmapd alone, then beside reliable KEEP_ALL readers that never read and a
+# participant joining and leaving every 0.5 s; poses must keep their rate, memory and errors
+# must not grow.
+add_test(NAME interop_hostile_peers
+  COMMAND "${SPLATMAP_PYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/run_hostile_peers_check.py"
+    --daemon "$<TARGET_FILE:splatmapd>" --types "${SPLATMAP_INTEROP_TYPES_DIR}"
+    --work-dir "${CMAKE_CURRENT_BINARY_DIR}/hostile-peers-check")
+set_tests_properties(interop_hostile_peers PROPERTIES LABELS bus TIMEOUT 300
+  ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/deploy/cyclonedds/loopback.xml")
