@@ -182,6 +182,47 @@ Result<rgbd_frame_t> to_lcm_frame(const RgbdFrame& f) {
   return m;
 }
 
+namespace {
+
+/// Offset of rgb_size in an encoded rgbd_frame_t: the 8-byte type hash, then utime, t_s, index
+/// (8 each), width, height (4 each), fx, fy, cx, cy (8 each), distortion (5 x 8). A test
+/// (LcmConvert.FrameLengthsAreCheckedBeforeDecoding) keeps it equal to lcm-gen's layout.
+constexpr int64_t kRgbSizeOffset = 8 + 3 * 8 + 2 * 4 + 4 * 8 + 5 * 8;
+
+/// The big-endian int32 at `at`, or -1 when it lies beyond `size`.
+int64_t int32_at(const uint8_t* p, int64_t size, int64_t at) {
+  if (at < 0 || at + 4 > size) return -1;
+  return static_cast<int32_t>((uint32_t{p[at]} << 24) | (uint32_t{p[at + 1]} << 16) |
+                              (uint32_t{p[at + 2]} << 8) | uint32_t{p[at + 3]});
+}
+
+}  // namespace
+
+Status decode_lcm_frame(const void* data, int size, rgbd_frame_t& msg) {
+  auto bad = [](const std::string& why) {
+    return Error{ErrorCode::kParseError, "not a valid rgbd_frame_t: " + why};
+  };
+  const auto* p = static_cast<const uint8_t*>(data);
+  int64_t at = kRgbSizeOffset;
+  for (const char* name : {"rgb_size", "depth_size", "mask_size"}) {
+    const int64_t n = int32_at(p, size, at);
+    if (n < 0 || n > size - at - 4) {
+      return bad(std::string(name) + " " + std::to_string(n) + " does not fit its " +
+                 std::to_string(size) + " bytes");
+    }
+    at += 4 + n;
+  }
+  int used = -1;
+  try {
+    used = msg.decode(data, 0, size);
+  } catch (const std::exception& e) {  // the generated decoder's allocations
+    return bad(e.what());
+  }
+  if (used != size)
+    return bad("decoded " + std::to_string(used) + " of " + std::to_string(size) + " bytes");
+  return std::nullopt;
+}
+
 Status from_lcm_frame(const rgbd_frame_t& m, RgbdFrame& f) {
   if (m.width <= 0 || m.height <= 0) {
     return Error{ErrorCode::kWrongSize,

@@ -40,6 +40,12 @@ Result<splatmap_lcm::rgbd_frame_t> to_lcm_frame(const RgbdFrame& frame);
 /// Fills `frame` (reusing its buffers) from a message; bit-exact inverse of to_lcm_frame. Bad
 /// sizes give kWrongSize, bad intrinsics or values kParseError; `frame` is then unspecified.
 Status from_lcm_frame(const splatmap_lcm::rgbd_frame_t& msg, RgbdFrame& frame);
+/// Decodes an encoded rgbd_frame_t of `size` bytes into `msg` (buffers reused). Its three array
+/// lengths are checked against the bytes there are before the generated decoder sizes its
+/// vectors, so a corrupt length never allocates more than the message holds (found by
+/// fuzzing: the decoder resizes first, up to 2 GiB per array). kParseError when the bytes are
+/// not one whole message.
+Status decode_lcm_frame(const void* data, int size, splatmap_lcm::rgbd_frame_t& msg);
 
 /// Chunks of a map of `num_gaussians` at `chunk_gaussians` (>= 1) per chunk; an empty map is
 /// one chunk.

@@ -84,15 +84,9 @@ ReadResult LcmLogSource::read(RgbdFrame& frame) {
     if (event->channel != channel_) continue;
     const std::string where =
         "LCM log " + quoted(path_) + " event " + std::to_string(event->eventnum) + ": ";
-    int used = -1;
-    try {
-      used = msg_->decode(event->data, 0, event->datalen);
-    } catch (const std::exception&) {  // std::vector::resize on a garbage length
-      used = -1;
-    }
-    if (used != event->datalen) {
+    if (auto err = decode_lcm_frame(event->data, event->datalen, *msg_)) {
       return ReadResult::skipped(
-          Error{ErrorCode::kParseError, where + "not a valid rgbd_frame_t on " + channel_});
+          Error{err->code, where + err->detail + " (channel " + channel_ + ")"});
     }
     if (auto err = from_lcm_frame(*msg_, frame)) {
       return ReadResult::skipped(Error{err->code, where + err->detail});

@@ -1,9 +1,11 @@
 // LCM pose messages: layout compatible with bot_core.pose_t, and a round trip through a real
-// in-process LCM transport (memq://).
+// in-process LCM transport (memq://); rgbd_frame_t decoding of corrupt array lengths.
 
 #include <gtest/gtest.h>
 
 #include <lcm/lcm-cpp.hpp>
+#include <utility>
+#include <vector>
 
 #include "bot_core/pose_t.hpp"
 #include "service/bus/lcm_convert.hpp"
@@ -59,6 +61,47 @@ TEST(LcmConvert, PoseRoundTripOverMemq) {
 TEST(LcmConvert, UtimeRounds) {
   EXPECT_EQ(bus::to_utime(1.0000004), 1000000);
   EXPECT_EQ(bus::to_utime(1.0000006), 1000001);
+}
+
+// Found by fuzzing (tests/fuzz/fuzz_lcm.cpp): lcm-gen's decoder sizes each array from its
+// length field before checking the bytes, so a corrupt length allocated up to 2 GiB (or threw).
+// decode_lcm_frame checks the lengths first; overwriting each one here also pins the offsets
+// it assumes to lcm-gen's layout.
+TEST(LcmConvert, FrameLengthsAreCheckedBeforeDecoding) {
+  RgbdFrame f;
+  f.t_s = 2.5;
+  f.rgb = cv::Mat(3, 4, CV_8UC3, cv::Scalar(1, 2, 3));
+  f.depth_m = cv::Mat(3, 4, CV_32FC1, cv::Scalar(1.25f));
+  f.mask = cv::Mat(3, 4, CV_8UC1, cv::Scalar(0));
+  f.camera = PinholeCamera{3.0, 3.0, 1.5, 1.0, 4, 3, {}};
+  auto msg = bus::to_lcm_frame(f);
+  ASSERT_TRUE(msg) << msg.error().to_string();
+  std::vector<uint8_t> bytes(static_cast<size_t>(msg->getEncodedSize()));
+  ASSERT_EQ(msg->encode(bytes.data(), 0, static_cast<int>(bytes.size())),
+            static_cast<int>(bytes.size()));
+  splatmap_lcm::rgbd_frame_t got;
+  ASSERT_EQ(bus::decode_lcm_frame(bytes.data(), static_cast<int>(bytes.size()), got), std::nullopt);
+  EXPECT_EQ(got.rgb, msg->rgb);
+  EXPECT_EQ(got.mask, msg->mask);
+
+  const int rgb_at = 112, depth_at = rgb_at + 4 + 36, mask_at = depth_at + 4 + 48;
+  for (const auto& [at, name] : {std::pair{rgb_at, "rgb_size"}, std::pair{depth_at, "depth_size"},
+                                 std::pair{mask_at, "mask_size"}}) {
+    for (const uint32_t value : {0x7fffffffu, 0xfffffffbu}) {
+      std::vector<uint8_t> bad = bytes;
+      for (int b = 0; b < 4; ++b) bad[static_cast<size_t>(at + b)] = (value >> (24 - 8 * b)) & 0xff;
+      const Status s = bus::decode_lcm_frame(bad.data(), static_cast<int>(bad.size()), got);
+      ASSERT_TRUE(s.has_value()) << name;
+      EXPECT_EQ(s->code, ErrorCode::kParseError);
+      EXPECT_NE(
+          s->detail.find(std::string(name) + " " + std::to_string(static_cast<int32_t>(value))),
+          std::string::npos)
+          << s->detail;
+    }
+  }
+  const Status cut = bus::decode_lcm_frame(bytes.data(), static_cast<int>(bytes.size()) - 1, got);
+  ASSERT_TRUE(cut.has_value());
+  EXPECT_EQ(cut->code, ErrorCode::kParseError);
 }
 
 }  // namespace

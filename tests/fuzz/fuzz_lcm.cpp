@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <stdexcept>
 #include <string>
 
 #include "service/bus/lcm_convert.hpp"
@@ -17,14 +18,21 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   ++data;
   --size;
   if (mode % 3 == 0) {
-    splatmap_lcm::rgbd_frame_t msg;
-    if (msg.decode(data, 0, static_cast<int>(size)) >= 0) {
+    splatmap_lcm::rgbd_frame_t msg;  // as LcmLogSource decodes each event
+    if (!splatmap::bus::decode_lcm_frame(data, static_cast<int>(size), msg)) {
       splatmap::RgbdFrame frame;
       (void)splatmap::bus::from_lcm_frame(msg, frame);
     }
   } else if (mode % 3 == 1) {
+    // status_t is decoded by clients, not the daemon; the generated decoder throws on a string
+    // length of 0 or less (std::string::assign of length - 1), so clients must catch.
     splatmap_lcm::status_t msg;
-    if (msg.decode(data, 0, static_cast<int>(size)) >= 0) (void)splatmap::bus::from_lcm_status(msg);
+    try {
+      if (msg.decode(data, 0, static_cast<int>(size)) >= 0) {
+        (void)splatmap::bus::from_lcm_status(msg);
+      }
+    } catch (const std::length_error&) {
+    }
   } else {
     static const std::filesystem::path path =
         std::filesystem::path("/dev/shm") / ("splatmap_fuzz_lcmlog_" + std::to_string(getpid()));

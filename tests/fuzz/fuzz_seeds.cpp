@@ -69,7 +69,8 @@ int main(int argc, char** argv) {
     for (int i = 0; i < 2; ++i) (void)(*writer)->write(tiny_frame(i));
     (void)(*writer)->close();
     std::ifstream in(log, std::ios::binary);
-    put(out / "lcm", "seed-log", std::string(1, '\2') + std::string(std::istreambuf_iterator<char>(in), {}));
+    put(out / "lcm", "seed-log",
+        std::string(1, '\2') + std::string(std::istreambuf_iterator<char>(in), {}));
     fs::remove(log);
   }
 
@@ -90,7 +91,8 @@ int main(int argc, char** argv) {
   put(out / "pixels", "seed-yuyv", yuyv);
   cv::imencode(".jpg", cv::Mat(6, 8, CV_8UC3, cv::Scalar(1, 2, 3)), png);
   put(out / "pixels", "seed-mjpg", std::string{1, 7, 5, 0, 0, 0} + bytes_of(png));
-  put(out / "pixels", "seed-rgb-stride", std::string{2, 7, 5, 1, 4, 1} + std::string(30 * 6, '\x40'));
+  put(out / "pixels", "seed-rgb-stride",
+      std::string{2, 7, 5, 1, 4, 1} + std::string(30 * 6, '\x40'));
 
   // fuzz_mask_image: width, height, step (little-endian), encoding selector, pixels.
   std::string mask(13, '\0');
