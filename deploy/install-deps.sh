@@ -19,6 +19,8 @@ PACKAGES=(
   libv4l-dev v4l-utils linux-libc-dev libcamera-dev libopenni2-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3 python3-venv python3-pip clang-format
+  # fuzzing (deploy/fuzz.sh: libFuzzer, ASan, UBSan)
+  clang-14 libclang-rt-14-dev
   # building the cyclonedds 0.10.2 Python package from source (C extension)
   python3-dev gcc
 )

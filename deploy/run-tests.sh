@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # README command 2: install dependencies, build everything with warnings as errors, run every test
-# (labels unit, integration, bus, slow). Exit status is non-zero on any failure.
+# (labels unit, integration, bus, slow), then every fuzz harness for FUZZ_SECONDS (15) each on
+# its corpus (deploy/fuzz.sh, clang build in $BUILD-fuzz; FUZZ_SECONDS=0 skips it). Exit status
+# is non-zero on any failure.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUILD="${BUILD:-$ROOT/build}"
@@ -10,3 +12,6 @@ cmake -S "$ROOT" -B "$BUILD" -G Ninja -DSPLATMAP_WERROR=ON -DSPLATMAP_BUILD_TEST
   -DSPLATMAP_PYTHON="$ROOT/.venv/bin/python3"
 cmake --build "$BUILD"
 ctest --test-dir "$BUILD" --output-on-failure -j "$(nproc)" "$@"
+if [ "${FUZZ_SECONDS:-15}" != "0" ]; then
+  FUZZ_BUILD="$BUILD-fuzz" "$ROOT/deploy/fuzz.sh" "${FUZZ_SECONDS:-15}"
+fi
