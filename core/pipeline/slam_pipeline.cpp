@@ -194,8 +194,10 @@ void SlamPipeline::apply_semantic_prior(const RgbdFrame& frame, FrameResult& out
   }
   if (m.enabled) dilate_dynamic(frame_.weight, m.dilation_px, frame_.weight);
   out.masked_fraction = 1.0 - cv::mean(frame_.weight)[0];
-  out.prior_iou = frame_.reference_mask.empty() ? std::numeric_limits<double>::quiet_NaN()
-                                                : dynamic_iou(frame_.weight, frame_.reference_mask);
+  // A failed prior is counted (prior_failed), not scored: its all-static mask says nothing of it.
+  out.prior_iou = frame_.reference_mask.empty() || out.prior_failed
+                      ? std::numeric_limits<double>::quiet_NaN()
+                      : dynamic_iou(frame_.weight, frame_.reference_mask);
 }
 
 std::shared_ptr<const GaussianMap> SlamPipeline::tracking_map(int* segment) const {

@@ -76,7 +76,8 @@ struct FrameResult {
   int64_t map_version = 0;       ///< publication count of that map (0 = none yet)
   int segment = 0;               ///< map segment of the pose (a new one after reinit_after_s lost)
   double masked_fraction = 0.0;  ///< pixels the semantic prior M'_sem masks (after dilation)
-  double prior_iou = 0.0;        ///< dynamic IoU of M'_sem vs the frame's own mask (NaN: none)
+  double prior_iou = 0.0;        ///< dynamic IoU of M'_sem vs the frame's own mask (NaN: none, or
+                                 ///< the prior failed on this frame)
   bool prior_failed = false;     ///< the semantic prior failed on this frame (all static used)
   StageTimings timings;
 };

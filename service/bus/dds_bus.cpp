@@ -78,6 +78,11 @@ void on_mask_data(dds_entity_t reader, void* arg) {
   }
 }
 
+/// Listener of the mask reader: how many segmenters are matched.
+void on_mask_writers(dds_entity_t, const dds_subscription_matched_status_t status, void* arg) {
+  static_cast<MaskInbox*>(arg)->set_publishers(static_cast<int>(status.current_count));
+}
+
 Result<dds_entity_t> create_mask_reader(dds_entity_t participant, const std::string& topic_name,
                                         int depth, MaskInbox& inbox) {
   const dds_entity_t topic = dds_create_topic(participant, &sensor_msgs_msg_dds__Image__desc,
@@ -89,6 +94,7 @@ Result<dds_entity_t> create_mask_reader(dds_entity_t participant, const std::str
   dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
   dds_listener_t* listener = dds_create_listener(&inbox);
   dds_lset_data_available(listener, on_mask_data);
+  dds_lset_subscription_matched(listener, on_mask_writers);
   const dds_entity_t reader = dds_create_reader(participant, topic, qos, listener);
   dds_delete_listener(listener);
   dds_delete_qos(qos);

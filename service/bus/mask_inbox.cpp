@@ -36,6 +36,14 @@ void MaskInbox::reject(const std::string& why) {
   if (rejected_++ == 0) first_rejection_ = why;
 }
 
+void MaskInbox::set_publishers(int count) {
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    publishers_ = count;
+  }
+  arrived_.notify_all();
+}
+
 int MaskInbox::find(double t_s, double max_dt_s) const {
   int best = -1;
   double best_dt = max_dt_s;
@@ -54,8 +62,11 @@ bool MaskInbox::take(double t_s, double max_dt_s, double wait_s, cv::Mat& static
   const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                            std::chrono::duration<double>(wait_s));
   int i = find(t_s, max_dt_s);
-  // Wait while the segmenter is publishing and has not gone past this frame.
-  while (i < 0 && newest_t_s_ <= t_s + max_dt_s && Clock::now() - last_put_ <= kAlive) {
+  // Wait while a segmenter is there and has not gone past this frame.
+  auto present = [&] {
+    return (publishers_ > 0 && received_ == 0) || Clock::now() - last_put_ <= kAlive;
+  };
+  while (i < 0 && newest_t_s_ <= t_s + max_dt_s && present()) {
     if (arrived_.wait_until(lock, deadline) == std::cv_status::timeout) {
       i = find(t_s, max_dt_s);
       break;

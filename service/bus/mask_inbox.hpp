@@ -6,8 +6,9 @@
 //
 // Matching: the mask nearest the frame's t_s within bus.dds.mask_max_dt_ms. A segmenter runs
 // beside tracking, so a frame's mask may arrive after the frame: tracking waits up to
-// bus.dds.mask_wait_ms for it, but only while the segmenter is publishing (a mask arrived
-// within the last second) and has not already sent a newer one (then this frame's never comes).
+// bus.dds.mask_wait_ms for it, but only while a segmenter is there (its writer is matched and it
+// has not yet sent a mask, or a mask arrived within the last second) and has not already sent a
+// newer one (then this frame's never comes).
 // A frame without a mask is used unmasked and counted as a prior failure.
 
 #include <chrono>
@@ -31,6 +32,8 @@ class MaskInbox {
   void put(double t_s, int width, int height, int step, const uint8_t* data);
   /// Counts a message that is not a usable mask; the first reason is kept.
   void reject(const std::string& why);
+  /// The number of segmenters (matched writers) now on the topic.
+  void set_publishers(int count);
 
   /// Writes the mask of the frame taken at t_s to static_mask (its size and type, [H, W]
   /// CV_32FC1, stay: 1 static, 0 dynamic; nearest-neighbour resize), waiting as the header
@@ -57,6 +60,7 @@ class MaskInbox {
   size_t used_ = 0;
   double newest_t_s_ = -1e300;
   Clock::time_point last_put_{};
+  int publishers_ = 0;
   int64_t received_ = 0;
   int64_t rejected_ = 0;
   std::string first_rejection_;

@@ -75,6 +75,19 @@ TEST(MaskInbox, WaitsForALateMaskWhileTheSegmenterPublishes) {
   EXPECT_EQ(out.at<float>(0, 0), 0.0f);
 }
 
+TEST(MaskInbox, WaitsForTheFirstMaskOfAMatchedSegmenter) {
+  bus::MaskInbox inbox(4);
+  inbox.set_publishers(1);  // matched, nothing sent yet
+  const std::vector<uint8_t> dynamic(8, 1);
+  std::thread first([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    inbox.put(1.0, 4, 2, 4, dynamic.data());
+  });
+  cv::Mat out = unset(4, 2);
+  EXPECT_TRUE(inbox.take(1.0, 0.005, 20.0, out));
+  first.join();
+}
+
 TEST(MaskInbox, DoesNotWaitWhenNoSegmenterPublishesOrItIsPastTheFrame) {
   bus::MaskInbox silent(4);
   cv::Mat out = unset(4, 2);

@@ -64,7 +64,7 @@ def main() -> int:
     parser.add_argument("--domain", type=int, default=0)
     parser.add_argument("--mask-topic", default="rt/splatmap/dynamic_mask")
     parser.add_argument("--pose-topic", default="rt/splatmap/pose")
-    parser.add_argument("--lookahead", type=float, default=0.3, help="seconds ahead of the pose")
+    parser.add_argument("--lookahead", type=float, default=1.0, help="seconds ahead of the pose")
     parser.add_argument("--bad", type=int, default=0, help="non-mask images to send first")
     parser.add_argument("--timeout", type=float, default=120.0, help="seconds")
     args = parser.parse_args()

@@ -40,7 +40,7 @@ pipeline:
   processing: {{width: 160}}
   masking: {{semantic: bus}}
 bus:
-  dds: {{domain_id: {domain}, required: true, mask_wait_ms: 1000}}
+  dds: {{domain_id: {domain}, required: true, mask_wait_ms: 1000, mask_queue: 64}}
   lcm: {{url: "file://{work / 'bus.lcmlog'}?mode=w", required: true}}
 snapshots: {{state_dir: "{work / 'state'}", period_s: 0}}
 logging: {{sink: "console", status_period_s: 1.0}}
