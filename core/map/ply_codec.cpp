@@ -99,7 +99,9 @@ std::vector<Slot> make_slots(GaussianMap& map, const std::vector<std::string>& n
   auto add = [&](std::span<float> array, size_t stride) {
     for (size_t k = 0; k < stride; ++k) {
       const size_t s = slots.size();
-      slots.push_back({&names[s], offsets[s], array.data() + k, stride});
+      // An empty map's arrays have no data: nullptr + k would be undefined (UBSan found it).
+      float* first = array.empty() ? nullptr : array.data() + k;
+      slots.push_back({&names[s], offsets[s], first, stride});
     }
   };
   add(map.means(), 3);
