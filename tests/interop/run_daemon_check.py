@@ -103,6 +103,25 @@ class Child:
         return "\n".join(f"  [{self.name}] {line}" for line in lines)
 
 
+def run_check(name: str, work: Path, domain: int, children: list, body) -> int:
+    """Runs body(); on a failure kills `children`, prints their last lines and the reason.
+    Every child is killed at the end either way. Returns the script's exit code."""
+    try:
+        body()
+    except (Failed, OSError, KeyError, ValueError, subprocess.SubprocessError) as e:
+        for child in children:
+            child.kill()
+            print(child.tail())
+        print(f"FAIL: {e}")
+        print(f"{name}: FAILED (work dir {work})")
+        return 1
+    finally:
+        for child in children:
+            child.kill()
+    print(f"{name}: ok (domain {domain})")
+    return 0
+
+
 def write_config(work: Path, domain: int) -> Path:
     q = json.dumps  # a JSON string is a double-quoted YAML string
     text = f"""source:
@@ -299,7 +318,8 @@ def main() -> int:
     work.mkdir(parents=True)
     domain = 1 + os.getpid() % 200
     children: list[Child] = []
-    try:
+
+    def body() -> None:
         idle_version = run_processes(args, work, domain, children)
         snap = latest_snapshot(work)
         manifest = json.loads((snap / "manifest.json").read_text())
@@ -308,18 +328,8 @@ def main() -> int:
         ply = ply_arrays(snap / "map.ply")
         check_dds(work, snap, manifest, ply)
         check_lcm(args, work, snap, manifest, ply)
-    except (Failed, OSError, KeyError, ValueError, subprocess.TimeoutExpired) as e:
-        for child in children:
-            child.kill()
-            print(child.tail())
-        print(f"FAIL: {e}")
-        print(f"interop daemon check: FAILED (work dir {work})")
-        return 1
-    finally:
-        for child in children:
-            child.kill()
-    print(f"interop daemon check: ok (domain {domain})")
-    return 0
+
+    return run_check("interop daemon check", work, domain, children, body)
 
 
 if __name__ == "__main__":

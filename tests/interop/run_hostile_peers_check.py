@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 from interop_common import LOOPBACK_XML, add_types_path
-from run_daemon_check import Child, Failed
+from run_daemon_check import Child, Failed, run_check
 
 HERE = Path(__file__).resolve().parent
 FRAMES = 450
@@ -139,7 +139,8 @@ def main() -> int:
     env.setdefault("CYCLONEDDS_URI", LOOPBACK_XML.as_uri())
     os.environ.setdefault("CYCLONEDDS_URI", LOOPBACK_XML.as_uri())
     children: list = []
-    try:
+
+    def body() -> None:
         alone = run_once(args, work, "alone", domain, env, children)
         hostile = run_once(args, work, "hostile", domain, env, children)
         for name, r in (("alone", alone), ("hostile", hostile)):
@@ -154,18 +155,8 @@ def main() -> int:
         if hostile["rss_peak_mb"] > alone["rss_peak_mb"] + 40:
             raise Failed(f"RSS peak {hostile['rss_peak_mb']:.0f} MB with hostile peers, "
                          f"{alone['rss_peak_mb']:.0f} MB alone")
-    except (Failed, OSError) as e:
-        for child in children:
-            child.kill()
-            print(child.tail())
-        print(f"FAIL: {e}")
-        print(f"interop hostile peers check: FAILED (work dir {work})")
-        return 1
-    finally:
-        for child in children:
-            child.kill()
-    print(f"interop hostile peers check: ok (domain {domain})")
-    return 0
+
+    return run_check("interop hostile peers check", work, domain, children, body)
 
 
 if __name__ == "__main__":

@@ -23,7 +23,7 @@ import sys
 from pathlib import Path
 
 from interop_common import LOOPBACK_XML, add_types_path
-from run_daemon_check import Child, Failed
+from run_daemon_check import Child, Failed, run_check
 
 HERE = Path(__file__).resolve().parent
 FRAMES = 90
@@ -98,7 +98,8 @@ def main() -> int:
     env = dict(os.environ)
     env.setdefault("CYCLONEDDS_URI", LOOPBACK_XML.as_uri())
     children: list[Child] = []
-    try:
+
+    def body() -> None:
         log = work / "person.lcmlog"
         subprocess.run([args.splatmap, "record", "--source", "synthetic", "--moving-object",
                         "--frames", str(FRAMES), "--out", str(log)], check=True, timeout=TIMEOUT_S)
@@ -116,18 +117,8 @@ def main() -> int:
         daemon.proc.send_signal(signal.SIGTERM)
         daemon.expect_exit_0(60)
         check(last_status(work / "bus.lcmlog"), daemon, FRAMES)
-    except (Failed, OSError, subprocess.SubprocessError) as e:
-        for child in children:
-            child.kill()
-            print(child.tail())
-        print(f"FAIL: {e}")
-        print(f"interop mask bus check: FAILED (work dir {work})")
-        return 1
-    finally:
-        for child in children:
-            child.kill()
-    print(f"interop mask bus check: ok (domain {domain})")
-    return 0
+
+    return run_check("interop mask bus check", work, domain, children, body)
 
 
 if __name__ == "__main__":
