@@ -12,6 +12,7 @@ target_link_libraries(splatmap_io PUBLIC splatmap_core splatmap_drivers
 # splatmap_runtime: the service's threads around the pipeline (CLI runs and the daemon).
 add_library(splatmap_runtime STATIC
   runtime/slam_runner.cpp
+  runtime/thread_pool.cpp
 )
 target_include_directories(splatmap_runtime PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(splatmap_runtime PUBLIC splatmap_core splatmap_drivers

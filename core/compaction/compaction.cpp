@@ -5,7 +5,7 @@
 #include <numeric>
 #include <random>
 
-#include "core/common/parallel_for.hpp"
+#include "core/common/executor.hpp"
 #include "core/compaction/compaction_detail.hpp"
 #include "core/map/covariance_factor.hpp"
 
@@ -64,7 +64,7 @@ using compaction_detail::remove_lowest;
 
 /// The MapEdit of a grouping: members and removed Gaussians leave, each group is appended.
 MapEdit make_edit(const GaussianMap& map, const GaussianGeometry& g, const Grouping& grouping,
-                  const CompactionConfig& c, int num_threads) {
+                  const CompactionConfig& c, Executor& ex) {
   MapEdit edit;
   edit.keep.assign(map.size(), 1);
   edit.added = GaussianMap(map.sh_degree());
@@ -72,7 +72,7 @@ MapEdit make_edit(const GaussianMap& map, const GaussianGeometry& g, const Group
   edit.added.resize(num_groups);
   const size_t rest = map.sh_rest_stride();
   std::vector<std::vector<double>> weights(num_groups);
-  parallel_for(static_cast<int64_t>(num_groups), num_threads, [&](int64_t gi) {
+  parallel_for(ex, static_cast<int64_t>(num_groups), [&](int64_t gi) {
     const std::vector<uint32_t>& members = grouping.groups[static_cast<size_t>(gi)];
     const Merged m = merge_members(g, members, c);
     const size_t o = static_cast<size_t>(gi);
@@ -115,7 +115,7 @@ MapEdit make_edit(const GaussianMap& map, const GaussianGeometry& g, const Group
 }
 
 Grouping group_kmeans(const GaussianGeometry& g, size_t target, const CompactionConfig& c,
-                      int num_threads) {
+                      Executor& ex) {
   const size_t n = g.mean.size();
   std::vector<uint32_t> order(n);
   std::iota(order.begin(), order.end(), 0u);
@@ -125,7 +125,7 @@ Grouping group_kmeans(const GaussianGeometry& g, size_t target, const Compaction
   for (size_t k = 0; k < target; ++k) centres[k] = g.mean[order[k]];
   std::vector<uint32_t> assign;
   for (int it = 0; it < c.kmeans_iterations; ++it) {
-    assign = nearest_points(centres, g.mean, num_threads);
+    assign = nearest_points(centres, g.mean, ex);
     std::vector<Eigen::Vector3d> sum(target, Eigen::Vector3d::Zero());
     std::vector<uint32_t> count(target, 0);
     for (size_t i = 0; i < n; ++i) {
@@ -179,7 +179,7 @@ std::string_view compaction_method_name(CompactionMethod m) {
 }
 
 MapEdit plan_compaction(const GaussianMap& map, size_t target, const CompactionConfig& config,
-                        int num_threads, CompactionReport* report) {
+                        Executor& ex, CompactionReport* report) {
   SPLATMAP_CHECK(!config.validate().has_value(), "plan_compaction: config does not validate");
   const size_t n = map.size();
   CompactionReport r;
@@ -192,7 +192,7 @@ MapEdit plan_compaction(const GaussianMap& map, size_t target, const CompactionC
     if (report != nullptr) *report = r;
     return edit;
   }
-  const GaussianGeometry g = gaussian_geometry(map, num_threads);
+  const GaussianGeometry g = gaussian_geometry(map, ex);
   Grouping grouping;
   if (target == 0) {  // nothing may stay: delete every Gaussian
     grouping.removed.resize(n);
@@ -200,17 +200,17 @@ MapEdit plan_compaction(const GaussianMap& map, size_t target, const CompactionC
   } else {
     switch (config.method) {
       case CompactionMethod::kMasc:
-        grouping = compaction_detail::group_masc(map, g, target, config, num_threads);
+        grouping = compaction_detail::group_masc(map, g, target, config, ex);
         break;
       case CompactionMethod::kKmeans:
-        grouping = group_kmeans(g, target, config, num_threads);
+        grouping = group_kmeans(g, target, config, ex);
         break;
       default:
         grouping = group_deletion(map, g, target, config);
         break;
     }
   }
-  edit = make_edit(map, g, grouping, config, num_threads);
+  edit = make_edit(map, g, grouping, config, ex);
   r.removed = static_cast<int64_t>(grouping.removed.size());
   r.merged_groups = static_cast<int64_t>(grouping.groups.size());
   r.merged_members = static_cast<int64_t>(edit.group_members.size());

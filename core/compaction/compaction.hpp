@@ -33,6 +33,7 @@
 #include <cstdint>
 #include <string_view>
 
+#include "core/common/executor.hpp"
 #include "core/common/status.hpp"
 #include "core/compaction/gaussian_merge.hpp"
 #include "core/map/map_edit.hpp"
@@ -76,8 +77,8 @@ struct CompactionReport {
 };
 
 /// Plans the edit that brings `map` to at most `target` Gaussians with config.method (nothing
-/// when the map is already small enough or the method is none). Runs on `num_threads` threads.
+/// when the map is already small enough or the method is none). Loops run on `ex`.
 MapEdit plan_compaction(const GaussianMap& map, size_t target, const CompactionConfig& config,
-                        int num_threads, CompactionReport* report);
+                        Executor& ex, CompactionReport* report);
 
 }  // namespace splatmap

@@ -41,6 +41,6 @@ void remove_lowest(std::vector<std::pair<double, uint32_t>> scored, size_t count
 
 /// MASC's grouping (compaction.hpp) of `map` down to `target` Gaussians.
 Grouping group_masc(const GaussianMap& map, const GaussianGeometry& g, size_t target,
-                    const CompactionConfig& c, int num_threads);
+                    const CompactionConfig& c, Executor& ex);
 
 }  // namespace splatmap::compaction_detail

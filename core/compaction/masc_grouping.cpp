@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "core/common/parallel_for.hpp"
+#include "core/common/executor.hpp"
 #include "core/compaction/compaction_detail.hpp"
 #include "core/map/covariance_factor.hpp"
 
@@ -40,15 +40,14 @@ struct NodeGraph {
 };
 
 /// Candidate edges of `graph` in merge-cost order (compaction.hpp), as edge indices.
-std::vector<uint32_t> merge_order(const NodeGraph& graph, const CompactionConfig& c,
-                                  int num_threads) {
+std::vector<uint32_t> merge_order(const NodeGraph& graph, const CompactionConfig& c, Executor& ex) {
   const AffinityBandwidth bw{static_cast<float>(c.sigma_geo), static_cast<float>(c.sigma_app)};
   const std::vector<uint64_t>& edges = graph.edges;
   const size_t d = graph.dims;
-  std::vector<float> ex(edges.size()), sd(edges.size());
-  parallel_for(static_cast<int64_t>(edges.size()), num_threads, [&](int64_t e) {
+  std::vector<float> expo(edges.size()), sd(edges.size());
+  parallel_for(ex, static_cast<int64_t>(edges.size()), [&](int64_t e) {
     const size_t a = edges[e] >> 32, b = edges[e] & 0xffffffffu;
-    ex[e] =
+    expo[e] =
         graph.members[a].size() + graph.members[b].size() > static_cast<size_t>(c.max_group_size)
             ? INFINITY
             : affinity_exponent(graph.nodes, a, b, bw);
@@ -65,7 +64,7 @@ std::vector<uint32_t> merge_order(const NodeGraph& graph, const CompactionConfig
   double sd_sum = 0.0, imp_sum = 0.0;
   size_t candidates = 0;
   for (size_t e = 0; e < edges.size(); ++e) {
-    if (ex[e] <= c.max_merge_exponent) {
+    if (expo[e] <= c.max_merge_exponent) {
       sd_sum += sd[e];
       imp_sum += pair_importance(e);
       ++candidates;
@@ -78,9 +77,10 @@ std::vector<uint32_t> merge_order(const NodeGraph& graph, const CompactionConfig
   std::vector<std::pair<float, uint32_t>> order;
   order.reserve(candidates);
   for (size_t e = 0; e < edges.size(); ++e) {
-    if (ex[e] <= c.max_merge_exponent) {
+    if (expo[e] <= c.max_merge_exponent) {
       const double scale = (1.0 - c.importance_weight) + iw * pair_importance(e);
-      order.push_back({static_cast<float>((ex[e] + sw * sd[e]) * scale), static_cast<uint32_t>(e)});
+      order.push_back(
+          {static_cast<float>((expo[e] + sw * sd[e]) * scale), static_cast<uint32_t>(e)});
     }
   }
   std::sort(order.begin(), order.end());
@@ -90,7 +90,7 @@ std::vector<uint32_t> merge_order(const NodeGraph& graph, const CompactionConfig
 }
 
 /// The nodes after merging each node a with partner[a] (-1 = none); new_id maps old to new.
-NodeGraph merged_graph(const GaussianGeometry& g, const CompactionConfig& c, int num_threads,
+NodeGraph merged_graph(const GaussianGeometry& g, const CompactionConfig& c, Executor& ex,
                        const NodeGraph& graph, const std::vector<int64_t>& partner) {
   const size_t n = graph.members.size(), d = graph.dims;
   const auto second = [&](size_t a) {
@@ -123,7 +123,7 @@ NodeGraph merged_graph(const GaussianGeometry& g, const CompactionConfig& c, int
   nn.cov_inv.resize(next);
   nn.rgb.resize(next);
   nn.opacity.resize(next);
-  parallel_for(static_cast<int64_t>(n), num_threads, [&](int64_t aa) {
+  parallel_for(ex, static_cast<int64_t>(n), [&](int64_t aa) {
     const size_t a = static_cast<size_t>(aa), o = new_id[a];
     if (second(a)) return;  // done by its partner
     float norm = 0.0f;
@@ -163,10 +163,10 @@ NodeGraph merged_graph(const GaussianGeometry& g, const CompactionConfig& c, int
 /// One agglomeration round (compaction.hpp): a greedy matching in cost order, at most `need`
 /// merges. Returns the merges made; `graph` becomes the merged graph.
 size_t agglomerate_round(const GaussianGeometry& g, const CompactionConfig& c, size_t need,
-                         int num_threads, NodeGraph& graph) {
+                         Executor& ex, NodeGraph& graph) {
   std::vector<int64_t> partner(graph.members.size(), -1);
   size_t merges = 0;
-  for (uint32_t e : merge_order(graph, c, num_threads)) {
+  for (uint32_t e : merge_order(graph, c, ex)) {
     if (merges >= need) break;
     const size_t a = graph.edges[e] >> 32, b = graph.edges[e] & 0xffffffffu;
     if (partner[a] >= 0 || partner[b] >= 0) continue;
@@ -174,24 +174,24 @@ size_t agglomerate_round(const GaussianGeometry& g, const CompactionConfig& c, s
     partner[b] = static_cast<int64_t>(a);
     ++merges;
   }
-  if (merges > 0) graph = merged_graph(g, c, num_threads, graph, partner);
+  if (merges > 0) graph = merged_graph(g, c, ex, graph, partner);
   return merges;
 }
 
 }  // namespace
 
 Grouping group_masc(const GaussianMap& map, const GaussianGeometry& g, size_t target,
-                    const CompactionConfig& c, int num_threads) {
+                    const CompactionConfig& c, Executor& ex) {
   Grouping out;
   const size_t n = map.size();
-  const KnnGraph knn = knn_graph(g.mean, c.knn, num_threads);
+  const KnnGraph knn = knn_graph(g.mean, c.knn, ex);
   const size_t m =
       std::clamp<size_t>(static_cast<size_t>(c.landmark_fraction * n),
                          std::min<size_t>(kMinLandmarks, n), static_cast<size_t>(c.max_landmarks));
   const std::vector<uint32_t> landmarks = farthest_point_sampling(g.mean, m);
   out.landmarks = static_cast<int>(landmarks.size());
   const AffinityBandwidth bw{static_cast<float>(c.sigma_geo), static_cast<float>(c.sigma_app)};
-  const AnchorGraph anchors = anchor_graph(g, landmarks, c.anchor_neighbors, bw, num_threads);
+  const AnchorGraph anchors = anchor_graph(g, landmarks, c.anchor_neighbors, bw, ex);
   int dims = 0;
   NodeGraph graph;
   graph.emb = spectral_embedding(anchors, c.embedding_dims, &dims);
@@ -206,7 +206,7 @@ Grouping group_masc(const GaussianMap& map, const GaussianGeometry& g, size_t ta
   graph.edges = knn_edges(knn, n);
   size_t need = n - target;
   for (; out.rounds < kMaxRounds && need > 0; ++out.rounds) {
-    const size_t merged = agglomerate_round(g, c, need, num_threads, graph);
+    const size_t merged = agglomerate_round(g, c, need, ex, graph);
     if (merged == 0) break;
     need -= merged;
   }

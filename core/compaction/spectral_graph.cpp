@@ -5,7 +5,7 @@
 #include <cmath>
 #include <nanoflann.hpp>
 
-#include "core/common/parallel_for.hpp"
+#include "core/common/executor.hpp"
 #include "core/map/covariance_factor.hpp"
 
 namespace splatmap {
@@ -30,7 +30,7 @@ using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<
 
 }  // namespace
 
-GaussianGeometry gaussian_geometry(const GaussianMap& map, int num_threads) {
+GaussianGeometry gaussian_geometry(const GaussianMap& map, Executor& ex) {
   const size_t n = map.size();
   GaussianGeometry g;
   g.mean.resize(n);
@@ -43,7 +43,7 @@ GaussianGeometry gaussian_geometry(const GaussianMap& map, int num_threads) {
   const auto quats = map.quats();
   const auto dc = map.sh_dc();
   const auto logits = map.opacity_logits();
-  parallel_for(static_cast<int64_t>(n), num_threads, [&](int64_t ii) {
+  parallel_for(ex, static_cast<int64_t>(n), [&](int64_t ii) {
     const size_t i = static_cast<size_t>(ii);
     g.mean[i] = Eigen::Vector3f(means[3 * i], means[3 * i + 1], means[3 * i + 2]);
     const Eigen::Vector3f ls(log_s[3 * i], log_s[3 * i + 1], log_s[3 * i + 2]);
@@ -74,7 +74,7 @@ float affinity_exponent(const GaussianGeometry& g, size_t i, size_t j, const Aff
          (g.rgb[i] - g.rgb[j]).squaredNorm() / (b.sigma_app * b.sigma_app);
 }
 
-KnnGraph knn_graph(std::span<const Eigen::Vector3f> points, int k, int num_threads) {
+KnnGraph knn_graph(std::span<const Eigen::Vector3f> points, int k, Executor& ex) {
   KnnGraph graph;
   graph.k = k;
   const size_t n = points.size();
@@ -82,7 +82,7 @@ KnnGraph knn_graph(std::span<const Eigen::Vector3f> points, int k, int num_threa
   if (n == 0 || k <= 0) return graph;
   const PointCloud cloud{points};
   const KdTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(kLeafSize));
-  parallel_for_chunks(static_cast<int64_t>(n), num_threads, [&](int64_t b, int64_t e, int) {
+  for_chunks(ex, static_cast<int64_t>(n), [&](int64_t b, int64_t e, int) {
     std::vector<uint32_t> idx(static_cast<size_t>(k) + 1);
     std::vector<float> d2(static_cast<size_t>(k) + 1);
     for (int64_t ii = b; ii < e; ++ii) {
@@ -100,12 +100,12 @@ KnnGraph knn_graph(std::span<const Eigen::Vector3f> points, int k, int num_threa
 }
 
 std::vector<uint32_t> nearest_points(std::span<const Eigen::Vector3f> refs,
-                                     std::span<const Eigen::Vector3f> queries, int num_threads) {
+                                     std::span<const Eigen::Vector3f> queries, Executor& ex) {
   SPLATMAP_CHECK(!refs.empty(), "nearest_points: no reference points");
   const PointCloud cloud{refs};
   const KdTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(kLeafSize));
   std::vector<uint32_t> out(queries.size());
-  parallel_for(static_cast<int64_t>(queries.size()), num_threads, [&](int64_t i) {
+  parallel_for(ex, static_cast<int64_t>(queries.size()), [&](int64_t i) {
     float d2 = 0.0f;
     tree.knnSearch(queries[i].data(), 1, &out[i], &d2);
   });
@@ -136,7 +136,7 @@ std::vector<uint32_t> farthest_point_sampling(std::span<const Eigen::Vector3f> p
 }
 
 AnchorGraph anchor_graph(const GaussianGeometry& g, std::span<const uint32_t> landmarks, int k,
-                         const AffinityBandwidth& b, int num_threads) {
+                         const AffinityBandwidth& b, Executor& ex) {
   AnchorGraph a;
   const size_t n = g.mean.size();
   a.landmarks = landmarks.size();
@@ -149,22 +149,22 @@ AnchorGraph anchor_graph(const GaussianGeometry& g, std::span<const uint32_t> la
   const PointCloud cloud{lm};
   const KdTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(kLeafSize));
   const size_t k_a = static_cast<size_t>(a.k);
-  parallel_for_chunks(static_cast<int64_t>(n), num_threads, [&](int64_t bgn, int64_t end, int) {
+  for_chunks(ex, static_cast<int64_t>(n), [&](int64_t bgn, int64_t end, int) {
     std::vector<uint32_t> idx(k_a);
-    std::vector<float> d2(k_a), ex(k_a);
+    std::vector<float> d2(k_a), expo(k_a);
     for (int64_t ii = bgn; ii < end; ++ii) {
       const size_t i = static_cast<size_t>(ii);
       const size_t found = tree.knnSearch(g.mean[i].data(), k_a, idx.data(), d2.data());
       float min_ex = INFINITY;
       for (size_t r = 0; r < found; ++r) {
-        ex[r] = affinity_exponent(g, i, landmarks[idx[r]], b);
-        min_ex = std::min(min_ex, ex[r]);
+        expo[r] = affinity_exponent(g, i, landmarks[idx[r]], b);
+        min_ex = std::min(min_ex, expo[r]);
       }
       const float scale = 1.0f / std::max(1.0f, min_ex);  // per-row bandwidth (header)
       for (size_t r = 0; r < k_a; ++r) {
         const size_t f = std::min(r, found - 1);  // found >= 1: the tree is not empty
         a.anchor[i * k_a + r] = idx[f];
-        a.weight[i * k_a + r] = r < found ? std::exp(-ex[f] * scale) : 0.0f;
+        a.weight[i * k_a + r] = r < found ? std::exp(-expo[f] * scale) : 0.0f;
       }
     }
   });

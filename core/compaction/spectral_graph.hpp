@@ -21,6 +21,7 @@
 #include <span>
 #include <vector>
 
+#include "core/common/executor.hpp"
 #include "core/map/gaussian_map.hpp"
 
 namespace splatmap {
@@ -34,7 +35,7 @@ struct GaussianGeometry {
   std::vector<float> opacity;            ///< [N] sigmoid of the logit
 };
 
-GaussianGeometry gaussian_geometry(const GaussianMap& map, int num_threads);
+GaussianGeometry gaussian_geometry(const GaussianMap& map, Executor& ex);
 
 /// Inverse of the covariance R diag(exp(log_scale))^2 R^T, std-devs floored (1e-8 m) first.
 Eigen::Matrix3f inverse_covariance(const Eigen::Vector3f& log_scale, const Eigen::Vector4f& quat);
@@ -57,11 +58,11 @@ struct KnnGraph {
   int k = 0;
   std::vector<uint32_t> neighbors;  ///< [N, k]
 };
-KnnGraph knn_graph(std::span<const Eigen::Vector3f> points, int k, int num_threads);
+KnnGraph knn_graph(std::span<const Eigen::Vector3f> points, int k, Executor& ex);
 
 /// Index of the nearest of `refs` for every query point (refs must not be empty).
 std::vector<uint32_t> nearest_points(std::span<const Eigen::Vector3f> refs,
-                                     std::span<const Eigen::Vector3f> queries, int num_threads);
+                                     std::span<const Eigen::Vector3f> queries, Executor& ex);
 
 /// `m` indices by farthest-point sampling from index 0 (all indices when m >= N).
 std::vector<uint32_t> farthest_point_sampling(std::span<const Eigen::Vector3f> points, size_t m);
@@ -74,7 +75,7 @@ struct AnchorGraph {
   std::vector<float> weight;     ///< [N, k] affinity, in (0, 1]
 };
 AnchorGraph anchor_graph(const GaussianGeometry& g, std::span<const uint32_t> landmarks, int k,
-                         const AffinityBandwidth& b, int num_threads);
+                         const AffinityBandwidth& b, Executor& ex);
 
 /// Degrees of the Nystrom affinity, d = C Lambda^-1 (C^T 1), one per Gaussian. Since
 /// Lambda = diag(C^T 1), Lambda^-1 (C^T 1) = 1 and d is C's row sums.

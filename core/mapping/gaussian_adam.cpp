@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "core/common/parallel_for.hpp"
+#include "core/common/executor.hpp"
 
 namespace splatmap {
 namespace {
@@ -96,7 +96,7 @@ void GaussianAdam::ensure_bias_table(uint32_t max_step) {
 }
 
 void GaussianAdam::step(const raster::RenderGradients& grads, std::span<const uint8_t> active,
-                        const AdamRates& rates, int num_threads, GaussianMap& map) {
+                        const AdamRates& rates, Executor& ex, GaussianMap& map) {
   const size_t n = map.size();
   SPLATMAP_CHECK(size() == n && active.size() == n, "GaussianAdam::step: size mismatch");
   SPLATMAP_CHECK(grads.v_means.size() == 3 * n && grads.v_log_scales.size() == 3 * n &&
@@ -114,7 +114,7 @@ void GaussianAdam::step(const raster::RenderGradients& grads, std::span<const ui
       grads.v_opacity_logits.data(), grads.v_sh_dc.data()};
   const std::array<float, kGroups> lr = {rates.means_m, rates.log_scales, rates.quats,
                                          rates.opacity_logits, rates.sh_dc};
-  parallel_for(static_cast<int64_t>(n), num_threads, [&](int64_t ii) {
+  parallel_for(ex, static_cast<int64_t>(n), [&](int64_t ii) {
     const size_t i = static_cast<size_t>(ii);
     if (active[i] == 0) return;
     const uint32_t t = ++steps_[i];

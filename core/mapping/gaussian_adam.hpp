@@ -48,9 +48,9 @@ class GaussianAdam {
   uint32_t steps(size_t i) const { return steps_[i]; }
 
   /// One Adam step on `map` with gradients `grads` (arrays sized map.size()) for the Gaussians
-  /// with active[i] != 0. size() must equal map.size(). Runs on `num_threads` threads.
+  /// with active[i] != 0. size() must equal map.size(). Loops run on `ex`.
   void step(const raster::RenderGradients& grads, std::span<const uint8_t> active,  // active: [N]
-            const AdamRates& rates, int num_threads, GaussianMap& map);
+            const AdamRates& rates, Executor& ex, GaussianMap& map);
 
  private:
   /// Bias-correction factors 1 / (1 - beta^t) for t = 0 .. table size - 1 (index 0 unused).

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "core/common/parallel_for.hpp"
+#include "core/common/executor.hpp"
 
 namespace splatmap {
 namespace {
@@ -62,7 +62,7 @@ bool in_free_space(const FreeSpaceView& view, const Eigen::Vector3f& p_w,
 }  // namespace
 
 PruneCounts mark_prunable(const GaussianMap& map, const std::deque<Keyframe>& window,
-                          const PruneThresholds& thresholds, int num_threads,
+                          const PruneThresholds& thresholds, Executor& ex,
                           std::vector<uint8_t>& keep, std::vector<uint32_t>& votes) {
   SPLATMAP_CHECK(thresholds.free_space_votes >= 1, "mark_prunable: free_space_votes >= 1");
   const size_t n = map.size();
@@ -80,7 +80,7 @@ PruneCounts mark_prunable(const GaussianMap& map, const std::deque<Keyframe>& wi
   const std::span<const float> logits = map.opacity_logits();
   // keep: 1 = keep, 0 = transparent, 2 = oversized, 3 = floater (turned into 0/1 below).
   constexpr uint8_t kOversized = 2, kFloater = 3;
-  parallel_for(static_cast<int64_t>(n), num_threads, [&](int64_t ii) {
+  parallel_for(ex, static_cast<int64_t>(n), [&](int64_t ii) {
     const size_t i = static_cast<size_t>(ii);
     if (logits[i] < min_logit) {
       keep[i] = 0;

@@ -12,6 +12,7 @@
 #include <deque>
 #include <vector>
 
+#include "core/common/executor.hpp"
 #include "core/map/gaussian_map.hpp"
 #include "core/mapping/keyframe.hpp"
 
@@ -33,9 +34,9 @@ struct PruneCounts {
 };
 
 /// Fills keep [N] (1 = keep) for `map` against the keyframes of `window`. `votes` is scratch
-/// ([N], reused). Runs on `num_threads` threads.
+/// ([N], reused). Loops run on `ex`.
 PruneCounts mark_prunable(const GaussianMap& map, const std::deque<Keyframe>& window,
-                          const PruneThresholds& thresholds, int num_threads,
+                          const PruneThresholds& thresholds, Executor& ex,
                           std::vector<uint8_t>& keep, std::vector<uint32_t>& votes);
 
 }  // namespace splatmap

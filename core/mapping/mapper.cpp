@@ -63,14 +63,14 @@ struct Mapper::Optimizer {
 
 Mapper::Mapper(const MapperConfig& config, const raster::RasterConfig& raster,
                const MapBudgetConfig& budget, const CompactionConfig& compaction,
-               const MaskingConfig& masking, double tau_track)
+               const MaskingConfig& masking, double tau_track, Executor& executor)
     : config_(config),
       budget_(budget),
       compaction_(compaction),
       masking_(masking),
       tau_track_(tau_track),
-      num_threads_(raster.num_threads),
-      raster_(std::make_unique<raster::Rasterizer>(raster)),
+      executor_(&executor),
+      raster_(std::make_unique<raster::Rasterizer>(raster, executor)),
       adam_(std::make_unique<Optimizer>()),
       history_(masking.enabled ? masking.history_size : 0, config.seed + 1),
       rng_(config.seed) {
@@ -170,7 +170,7 @@ CompactionRun Mapper::compact_to(size_t target) {
                                               : nullptr;
   if (probe != nullptr) run.loss_before = optimise_step(*probe, StepMode::kEvaluate);
   const Clock::time_point t0 = Clock::now();
-  const MapEdit edit = plan_compaction(map_, target, compaction_, num_threads_, &run.report);
+  const MapEdit edit = plan_compaction(map_, target, compaction_, *executor_, &run.report);
   apply_edit(edit);
   run.time_ms = ms_since(t0);
   if (probe != nullptr) run.loss_after = optimise_step(*probe, StepMode::kEvaluate);
@@ -319,7 +319,7 @@ double Mapper::optimise_step(const Keyframe& kf, StepMode mode) {
       static_cast<float>(config_.lr_quats), static_cast<float>(config_.lr_opacity_logits),
       static_cast<float>(config_.lr_sh_dc)};
   opt.adam.resize(map_.size());
-  opt.adam.step(opt.grads, opt.active, rates, num_threads_, map_);
+  opt.adam.step(opt.grads, opt.active, rates, *executor_, map_);
   return image + iso;
 }
 
@@ -425,7 +425,7 @@ int64_t Mapper::prune() {
       static_cast<float>(config_.prune_min_opacity), static_cast<float>(config_.prune_max_scale_m),
       static_cast<float>(config_.prune_free_space_m), config_.prune_free_space_votes};
   const PruneCounts counts =
-      mark_prunable(map_, window_, thresholds, num_threads_, adam_->keep, adam_->votes);
+      mark_prunable(map_, window_, thresholds, *executor_, adam_->keep, adam_->votes);
   if (counts.total() == 0) return 0;
   compact(adam_->keep);
   return counts.total();

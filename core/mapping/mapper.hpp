@@ -127,13 +127,13 @@ struct MappingResult {
 
 class Mapper {
  public:
-  /// `raster` is used for every render; its thread count is the mapping thread count.
-  /// Configs must validate (checked).
+  /// `raster` is used for every render. Every loop (renders, Adam, pruning, compaction) runs on
+  /// `executor` (must outlive this). Configs must validate (checked).
   /// `tau_track` (tracking.model_min_alpha) is the tracking mask's visibility threshold, used
   /// for every stage without decoupling.
   Mapper(const MapperConfig& config, const raster::RasterConfig& raster,
          const MapBudgetConfig& budget = {}, const CompactionConfig& compaction = {},
-         const MaskingConfig& masking = {}, double tau_track = 0.5);
+         const MaskingConfig& masking = {}, double tau_track = 0.5, Executor& executor = serial());
   ~Mapper();
 
   /// Steps 1-4 above for a new keyframe. Returns what was done. `on_expanded`, if set, is
@@ -196,7 +196,7 @@ class Mapper {
   CompactionConfig compaction_;
   MaskingConfig masking_;
   double tau_track_ = 0.5;
-  int num_threads_ = 1;  // from the RasterConfig
+  Executor* executor_;  // given by the caller (core starts no threads)
   GaussianMap map_;
   std::unique_ptr<raster::Rasterizer> raster_;
   std::unique_ptr<Optimizer> adam_;

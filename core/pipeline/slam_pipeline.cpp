@@ -12,10 +12,7 @@ namespace {
 
 using Clock = SteadyClock;
 
-raster::RasterConfig with_threads(raster::RasterConfig config, int threads) {
-  config.num_threads = threads;
-  return config;
-}
+Executor& or_serial(Executor* executor) { return executor ? *executor : serial(); }
 
 }  // namespace
 
@@ -38,14 +35,14 @@ Status PipelineConfig::validate() const {
   return std::nullopt;
 }
 
-SlamPipeline::SlamPipeline(const PipelineConfig& config, std::unique_ptr<SemanticPrior> prior)
+SlamPipeline::SlamPipeline(const PipelineConfig& config, PipelineExecutors executors,
+                           std::unique_ptr<SemanticPrior> prior)
     : config_(config),
       prior_(std::move(prior)),
-      tracker_(config.tracking, with_threads(config.raster, config.tracking_threads)),
+      tracker_(config.tracking, config.raster, or_serial(executors.tracking)),
       selector_(config.keyframes),
-      mapper_(config.mapping, with_threads(config.raster, config.mapping_threads),
-              config.map_budget, config.compaction, config.masking,
-              config.tracking.model_min_alpha) {
+      mapper_(config.mapping, config.raster, config.map_budget, config.compaction, config.masking,
+              config.tracking.model_min_alpha, or_serial(executors.mapping)) {
   SPLATMAP_CHECK(!config.validate(), "SlamPipeline: invalid config");
   if (!prior_) {
     Result<std::unique_ptr<SemanticPrior>> made = make_semantic_prior(config.masking);

@@ -26,6 +26,7 @@
 #include <optional>
 #include <vector>
 
+#include "core/common/executor.hpp"
 #include "core/common/status.hpp"
 #include "core/frame/processed_frame.hpp"
 #include "core/frame/rgbd_frame.hpp"
@@ -46,9 +47,9 @@ struct PipelineConfig {
   MapBudgetConfig map_budget;
   CompactionConfig compaction;
   MaskingConfig masking;
-  raster::RasterConfig raster;  ///< rasterizer settings (its num_threads is not used)
-  int tracking_threads = 1;     ///< rasterizer threads of the tracking side (>= 1)
-  int mapping_threads = 1;      ///< rasterizer threads of the mapping side (>= 1)
+  raster::RasterConfig raster;  ///< rasterizer settings
+  int tracking_threads = 1;     ///< threads the service gives the tracking side (>= 1)
+  int mapping_threads = 1;      ///< threads the service gives the mapping side (>= 1)
 
   /// Checks every stage's config; the error names the field and its bound.
   Status validate() const;
@@ -82,12 +83,21 @@ struct FrameResult {
   StageTimings timings;
 };
 
+/// Where each side's loops run (core/common/executor.hpp). The pipeline starts no threads: the
+/// service makes them (service/runtime/thread_pool.hpp, PipelinePools, sized by
+/// tracking_threads and mapping_threads). Null: that side runs on its calling thread. The
+/// executors must outlive the pipeline.
+struct PipelineExecutors {
+  Executor* tracking = nullptr;
+  Executor* mapping = nullptr;
+};
+
 class SlamPipeline {
  public:
   /// config must validate (checked). `prior` computes M_sem for masking.semantic onnx / hog;
   /// null = made from the config (make_semantic_prior, which must then succeed: checked).
-  explicit SlamPipeline(const PipelineConfig& config,
-                        std::unique_ptr<SemanticPrior> prior = nullptr);
+  SlamPipeline(const PipelineConfig& config, PipelineExecutors executors,
+               std::unique_ptr<SemanticPrior> prior = nullptr);
   ~SlamPipeline();
 
   /// Tracking side. Until the first keyframe has been mapped, frames initialise (the first one

@@ -83,16 +83,15 @@ void sort_by_depth(std::vector<int32_t>& ids, DepthSortBuffers& buf) {
   }
 }
 
-void TileBins::build_tile_lists(std::span<const int32_t> depth_order, int num_tiles,
-                                WorkerPool& pool) {
+void TileBins::build_tile_lists(std::span<const int32_t> depth_order, int num_tiles, Executor& ex) {
   const size_t entries = entry_tile.size();
   const auto tiles = static_cast<size_t>(num_tiles);
-  const auto chunks = static_cast<size_t>(pool.num_threads());
+  const auto chunks = static_cast<size_t>(ex.concurrency());
   const auto n = static_cast<int64_t>(depth_order.size());
   // Entries per (chunk of depth_order, tile); then each chunk writes after the earlier chunks,
   // so every tile's list is in depth order whatever the chunking.
   chunk_cursor.assign(chunks * tiles, 0);
-  pool.for_chunks(n, [&](int64_t b, int64_t e, int c) {
+  for_chunks(ex, n, [&](int64_t b, int64_t e, int c) {
     int32_t* count = &chunk_cursor[static_cast<size_t>(c) * tiles];
     for (auto i = static_cast<size_t>(b); i < static_cast<size_t>(e); ++i) {
       const auto g = static_cast<size_t>(depth_order[i]);
@@ -115,7 +114,7 @@ void TileBins::build_tile_lists(std::span<const int32_t> depth_order, int num_ti
   SPLATMAP_CHECK(static_cast<size_t>(sum) == entries, "build_tile_lists: entries not listed");
   tile_gauss.resize(entries);
   tile_entry.resize(entries);
-  pool.for_chunks(n, [&](int64_t b, int64_t e, int c) {
+  for_chunks(ex, n, [&](int64_t b, int64_t e, int c) {
     int32_t* cursor = &chunk_cursor[static_cast<size_t>(c) * tiles];
     for (auto i = static_cast<size_t>(b); i < static_cast<size_t>(e); ++i) {
       const int32_t g = depth_order[i];

@@ -9,7 +9,7 @@
 #include <span>
 #include <vector>
 
-#include "core/common/worker_pool.hpp"
+#include "core/common/executor.hpp"
 
 namespace splatmap::raster {
 
@@ -61,7 +61,7 @@ struct TileBins {
 
   /// Fills tile_start, tile_gauss and tile_entry, appending Gaussians in `depth_order` so each
   /// tile's list is in that order (the same for any thread count).
-  void build_tile_lists(std::span<const int32_t> depth_order, int num_tiles, WorkerPool& pool);
+  void build_tile_lists(std::span<const int32_t> depth_order, int num_tiles, Executor& ex);
 };
 
 /// Buffers of sort_by_depth(): the caller fills `keys` [V] with depth_key() of each id.

@@ -128,13 +128,13 @@ void sort_listed(RasterWorkspace& w) {
 /// the per-tile depth-ordered lists.
 void project_and_bin(const GaussianMap& map, const RasterConfig& cfg, RasterWorkspace& w) {
   const size_t n = map.size();
-  WorkerPool& pool = *w.pool;
+  Executor& ex = *w.executor;
   TileContext& ctx = w.ctx;
   w.proj.resize(n);
   w.ellipse.resize(n);
   w.cached_tiles.resize(n);
   w.bins.entry_offset.assign(n + 1, 0);
-  pool.for_each_blocked(static_cast<int64_t>(w.active.size()), kGaussianBlock, [&](int64_t i) {
+  for_each_blocked(ex, static_cast<int64_t>(w.active.size()), kGaussianBlock, [&](int64_t i) {
     const auto g = static_cast<size_t>(w.active[static_cast<size_t>(i)]);
     w.bins.entry_offset[g + 1] = project_one(map, cfg, w.view_f, ctx, g, w.proj[g], w.ellipse[g],
                                              w.cached_tiles[g], w.out.radius_px[g]);
@@ -153,14 +153,14 @@ void project_and_bin(const GaussianMap& map, const RasterConfig& cfg, RasterWork
   // others fill entries.
   constexpr int64_t kSortTask = 0;
   const auto listed = static_cast<int64_t>(w.listed_ids.size());
-  pool.for_each_dynamic(1 + (listed + kGaussianBlock - 1) / kGaussianBlock, [&](int64_t task, int) {
+  for_each_dynamic(ex, 1 + (listed + kGaussianBlock - 1) / kGaussianBlock, [&](int64_t task, int) {
     if (task == kSortTask) return sort_listed(w);
     for (int64_t i = (task - 1) * kGaussianBlock; i < std::min(listed, task * kGaussianBlock);
          ++i) {
       fill_entries(w, static_cast<size_t>(w.listed_ids[static_cast<size_t>(i)]));
     }
   });
-  w.bins.build_tile_lists(w.visible_ids, w.num_tiles, pool);
+  w.bins.build_tile_lists(w.visible_ids, w.num_tiles, ex);
   ctx.proj = w.proj.data();
   ctx.tile_start = w.bins.tile_start.data();
   ctx.tile_gauss = w.bins.tile_gauss.data();
@@ -179,7 +179,6 @@ Status RasterConfig::validate() const {
   if (!(transmittance_min > 0.0f && transmittance_min < 1.0f)) {
     return bad("transmittance_min", "in (0, 1)", transmittance_min);
   }
-  if (num_threads < 1) return bad("num_threads", ">= 1", num_threads);
   return std::nullopt;
 }
 
@@ -192,11 +191,11 @@ std::vector<int32_t> strided_pixels(int width, int height, int stride, int offse
   return ids;
 }
 
-Rasterizer::Rasterizer(const RasterConfig& config)
+Rasterizer::Rasterizer(const RasterConfig& config, Executor& executor)
     : config_(config), ws_(std::make_unique<Workspace>()) {
   SPLATMAP_CHECK(!config.validate().has_value(), "RasterConfig does not validate");
-  ws_->scratch.resize(static_cast<size_t>(config.num_threads));
-  ws_->pool = std::make_unique<WorkerPool>(config.num_threads);
+  ws_->scratch.resize(static_cast<size_t>(executor.concurrency()));
+  ws_->executor = &executor;
 }
 
 Rasterizer::~Rasterizer() = default;
@@ -257,21 +256,21 @@ const RenderOutput& Rasterizer::forward(const GaussianMap& map, const RenderView
     ctx.pixel_selected = w.pixel_selected.data();
   }
   w.contribution_slots.resize(w.bins.entry_tile.size());
-  w.pool->for_each_dynamic(w.num_tiles, [&](int64_t tile, int worker) {
+  for_each_dynamic(*w.executor, w.num_tiles, [&](int64_t tile, int worker) {
     rasterize_tile_forward(ctx, static_cast<int>(tile), w.scratch[static_cast<size_t>(worker)],
                            w.out, w.contribution_slots.data());
   });
   // Per-Gaussian statistics, summed over the Gaussian's entries in tile order.
-  w.pool->for_each_blocked(
-      static_cast<int64_t>(w.listed_ids.size()), kGaussianBlock, [&](int64_t i) {
-        const auto g = static_cast<size_t>(w.listed_ids[static_cast<size_t>(i)]);
-        float sum = 0.0f;
-        for (int32_t e = w.bins.entry_offset[g]; e < w.bins.entry_offset[g + 1]; ++e) {
-          sum += w.contribution_slots[static_cast<size_t>(e)];
-        }
-        w.out.contribution[g] = sum;
-        w.out.visible[g] = sum > 0.0f ? 1 : 0;
-      });
+  for_each_blocked(*w.executor, static_cast<int64_t>(w.listed_ids.size()), kGaussianBlock,
+                   [&](int64_t i) {
+                     const auto g = static_cast<size_t>(w.listed_ids[static_cast<size_t>(i)]);
+                     float sum = 0.0f;
+                     for (int32_t e = w.bins.entry_offset[g]; e < w.bins.entry_offset[g + 1]; ++e) {
+                       sum += w.contribution_slots[static_cast<size_t>(e)];
+                     }
+                     w.out.contribution[g] = sum;
+                     w.out.visible[g] = sum > 0.0f ? 1 : 0;
+                   });
   return w.out;
 }
 

@@ -32,8 +32,9 @@
 // for the pose, where the pose is perturbed on the left: T_c_w(xi) = SE3::exp(xi) * T_c_w,
 // xi = (rho, phi) as in core/geometry/se3.hpp.
 //
-// Deterministic: outputs and gradients are bit-identical for any num_threads (per-thread work
-// is reduced in an order that does not depend on the thread count).
+// Deterministic: outputs and gradients are bit-identical for any executor (per-thread work is
+// reduced in an order that does not depend on the thread count). The loops run on the Executor
+// the caller gives (core/common/executor.hpp); the Rasterizer starts no threads.
 // No allocation in steady state: the Rasterizer keeps its buffers between calls.
 
 #include <cstdint>
@@ -41,6 +42,7 @@
 #include <span>
 #include <vector>
 
+#include "core/common/executor.hpp"
 #include "core/geometry/camera.hpp"
 #include "core/geometry/se3.hpp"
 #include "core/map/gaussian_map.hpp"
@@ -57,7 +59,6 @@ struct RasterConfig {
   float alpha_min = 1.0f / 255.0f;  ///< contributions with smaller alpha are skipped
   float alpha_max = 0.99f;          ///< alpha is clamped to at most this
   float transmittance_min = 1e-4f;  ///< stop compositing a pixel below this transmittance
-  int num_threads = 2;              ///< worker threads (results do not depend on it)
 
   /// Checks the fields; the error names the field and its bound.
   Status validate() const;
@@ -116,7 +117,8 @@ struct RenderGradients {
 
 class Rasterizer {
  public:
-  explicit Rasterizer(const RasterConfig& config);  // config must validate (checked)
+  /// config must validate (checked). The loops run on `executor`, which must outlive this.
+  explicit Rasterizer(const RasterConfig& config, Executor& executor = serial());
   ~Rasterizer();
   Rasterizer(const Rasterizer&) = delete;
   Rasterizer& operator=(const Rasterizer&) = delete;

@@ -78,17 +78,17 @@ void Rasterizer::backward(const RenderGradInput& grad_in, RenderGradients& grads
   Workspace& w = *ws_;
   SPLATMAP_CHECK(w.map != nullptr, "Rasterizer::backward before forward");
   const size_t n = w.map->size();
-  WorkerPool& pool = *w.pool;
+  Executor& ex = *w.executor;
   resize_gradients(n, grads);
   grads.v_pose.setZero();
   if (!want_gaussians) {
-    pool.for_each_blocked(static_cast<int64_t>(n), kGaussianBlock,
-                          [&](int64_t g) { zero_gaussian(static_cast<size_t>(g), grads); });
+    for_each_blocked(ex, static_cast<int64_t>(n), kGaussianBlock,
+                     [&](int64_t g) { zero_gaussian(static_cast<size_t>(g), grads); });
     if (!want_pose) return;
   }
 
   w.grad_slots.resize(w.bins.entry_tile.size() * kGradSlotSize);
-  pool.for_each_dynamic(w.num_tiles, [&](int64_t tile, int worker) {
+  for_each_dynamic(ex, w.num_tiles, [&](int64_t tile, int worker) {
     rasterize_tile_backward(w.ctx, static_cast<int>(tile), grad_in, w.out,
                             w.scratch[static_cast<size_t>(worker)], w.grad_slots.data());
   });
@@ -98,7 +98,7 @@ void Rasterizer::backward(const RenderGradInput& grad_in, RenderGradients& grads
   const auto total = static_cast<int64_t>(n);
   const int64_t blocks = (total + kPoseBlock - 1) / kPoseBlock;
   w.pose_blocks.assign(static_cast<size_t>(blocks) * 6, 0.0);
-  pool.for_each_dynamic(blocks, [&](int64_t b, int) {
+  for_each_dynamic(ex, blocks, [&](int64_t b, int) {
     Vector6d sum = Vector6d::Zero();
     for (int64_t i = b * kPoseBlock; i < std::min(total, (b + 1) * kPoseBlock); ++i) {
       const auto g = static_cast<size_t>(i);

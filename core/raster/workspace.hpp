@@ -5,7 +5,7 @@
 #include <memory>
 #include <vector>
 
-#include "core/common/worker_pool.hpp"
+#include "core/common/executor.hpp"
 #include "core/raster/binning.hpp"
 #include "core/raster/projection.hpp"
 #include "core/raster/rasterize.hpp"
@@ -40,10 +40,10 @@ struct RasterWorkspace {
   std::vector<uint8_t> pixel_selected;    // [H, W] (pixel subset only)
   std::vector<float> contribution_slots;  // [E] by entry (Gaussian-major)
   std::vector<float> grad_slots;          // [E, kGradSlotSize] by entry (Gaussian-major)
-  std::vector<TileScratch> scratch;       // [num_threads]
+  std::vector<TileScratch> scratch;       // [executor->concurrency()]
   std::vector<double> pose_blocks;        // [blocks, 6]
   RenderOutput out;
-  std::unique_ptr<WorkerPool> pool;  // config.num_threads threads, kept for the Rasterizer's life
+  Executor* executor = nullptr;  // given to the Rasterizer (core starts no threads)
 };
 
 struct Rasterizer::Workspace : RasterWorkspace {};

@@ -95,8 +95,9 @@ Status TrackerConfig::validate() const {
   return std::nullopt;
 }
 
-Tracker::Tracker(const TrackerConfig& config, const raster::RasterConfig& raster)
-    : config_(config), raster_(raster), coarse_(config.coarse), fine_(config.fine) {
+Tracker::Tracker(const TrackerConfig& config, const raster::RasterConfig& raster,
+                 Executor& executor)
+    : config_(config), raster_(raster, executor), coarse_(config.coarse), fine_(config.fine) {
   SPLATMAP_CHECK(!config.validate(), "Tracker: invalid config");
 }
 

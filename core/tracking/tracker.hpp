@@ -85,8 +85,10 @@ struct TrackingResult {
 
 class Tracker {
  public:
-  /// `raster` configures the tracking thread's rasterizer. Configs must validate (checked).
-  Tracker(const TrackerConfig& config, const raster::RasterConfig& raster);
+  /// `raster` configures the tracking thread's rasterizer, which runs on `executor` (must
+  /// outlive this). Configs must validate (checked).
+  Tracker(const TrackerConfig& config, const raster::RasterConfig& raster,
+          Executor& executor = serial());
   ~Tracker();
 
   /// Starts (or restarts) at pose T_w_c at time t_s with zero velocity.

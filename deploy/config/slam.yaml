@@ -129,5 +129,5 @@ raster:
   alpha_max: 0.99                      # alpha is clamped to at most this
   transmittance_min: 1.0e-4            # stop compositing a pixel below this transmittance
 
-tracking_threads: 1                    # rasterizer threads of the tracking side (>= 1)
-mapping_threads: 1                     # rasterizer threads of the mapping side (>= 1)
+tracking_threads: 1                    # threads the service gives the tracking side (>= 1)
+mapping_threads: 1                     # threads the service gives the mapping side (>= 1)

@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "core/common/check.hpp"
-#include "core/common/parallel_for.hpp"
+#include "drivers/synthetic/parallel_for.hpp"
 #include "drivers/synthetic/ray_box.hpp"
 
 namespace splatmap::synthetic {

@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "core/common/check.hpp"
-#include "core/common/parallel_for.hpp"
+#include "drivers/synthetic/parallel_for.hpp"
 #include "drivers/synthetic/random.hpp"
 
 namespace splatmap::synthetic {

@@ -11,6 +11,7 @@
 #include "service/cli/commands.hpp"
 #include "service/config/pipeline_config_file.hpp"
 #include "service/io/map_file.hpp"
+#include "service/runtime/thread_pool.hpp"
 
 namespace splatmap::cli {
 namespace {
@@ -53,8 +54,9 @@ int run_compact(const CompactOptions& o) {
   }
   const size_t target = static_cast<size_t>(std::floor(o.ratio * static_cast<double>(map->size())));
   const auto t0 = std::chrono::steady_clock::now();
+  ThreadPool pool(o.threads);
   CompactionReport report;
-  const MapEdit edit = plan_compaction(*map, target, config, o.threads, &report);
+  const MapEdit edit = plan_compaction(*map, target, config, pool, &report);
   apply_map_edit(edit, *map);
   const double ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

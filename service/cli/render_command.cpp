@@ -17,6 +17,7 @@
 #include "service/cli/commands.hpp"
 #include "service/io/file_io.hpp"
 #include "service/io/map_file.hpp"
+#include "service/runtime/thread_pool.hpp"
 
 namespace splatmap::cli {
 namespace {
@@ -81,9 +82,8 @@ int run_render(const RenderOptions& o) {
   std::error_code ec;
   std::filesystem::create_directories(o.out / "rgb", ec);
   std::filesystem::create_directories(o.out / "depth", ec);
-  raster::RasterConfig rc;
-  rc.num_threads = o.threads;
-  raster::Rasterizer raster(rc);
+  ThreadPool pool(o.threads);
+  raster::Rasterizer raster(raster::RasterConfig{}, pool);
   std::string rgb_list = "# color images rendered by splatmap render\n# timestamp filename\n";
   std::string depth_list = "# depth maps rendered by splatmap render\n# timestamp filename\n";
   std::string assoc;

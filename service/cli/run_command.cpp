@@ -28,6 +28,7 @@
 #include "service/io/file_io.hpp"
 #include "service/io/map_file.hpp"
 #include "service/runtime/slam_runner.hpp"
+#include "service/runtime/thread_pool.hpp"
 
 namespace splatmap::cli {
 namespace {
@@ -224,7 +225,8 @@ SlamRunner::ResultCallback make_result_callback(const RunOptions& o, RunLog& log
 }
 
 Status write_outputs(const RunOptions& o, const RunLog& log, const GaussianMap& map,
-                     const raster::RasterConfig& raster, const nlohmann::json& summary) {
+                     const raster::RasterConfig& raster, Executor& ex,
+                     const nlohmann::json& summary) {
   std::error_code ec;
   std::filesystem::create_directories(o.out_dir, ec);
   if (auto e = write_tum_trajectory_file(o.out_dir / "trajectory.txt", log.estimate)) return e;
@@ -236,7 +238,7 @@ Status write_outputs(const RunOptions& o, const RunLog& log, const GaussianMap& 
   if (auto e = write_ply_file(o.out_dir / "map.ply", map)) return e;
   if (auto e = write_file_atomic(o.out_dir / "frames.csv", log.frames_csv)) return e;
   if (auto e = write_run_report_png(o.out_dir / "report.png", log.ground_truth, log.estimate,
-                                    log.states, log.samples, map, raster)) {
+                                    log.states, log.samples, map, raster, ex)) {
     return e;
   }
   return write_file_atomic(o.out_dir / "summary.json", summary.dump(2) + "\n");
@@ -304,7 +306,8 @@ int run_slam(const RunOptions& o) {
   spdlog::info("run: {} ({}x{}) processed at width {}, mapping {}, output {}", src.info().name,
                src.info().camera.width, src.info().camera.height, config->processing.width,
                o.sync_mapping ? "in turn" : "on its own thread", o.out_dir.string());
-  SlamPipeline pipeline(*config, std::move(prior.value()));
+  PipelinePools pools(*config);
+  SlamPipeline pipeline(*config, pools.executors(), std::move(prior.value()));
   RunnerConfig runner_config;
   runner_config.async_mapping = !o.sync_mapping;
   runner_config.drop_frames = o.source.pacing.real_time;
@@ -335,17 +338,20 @@ int run_slam(const RunOptions& o) {
   const std::shared_ptr<const GaussianMap> map = pipeline.map_snapshot();
   const GaussianMap empty_map;
   const GaussianMap& final_map = map ? *map : empty_map;
-  const nlohmann::json quality = render_quality_json(final_map, log.samples, config->raster);
+  ThreadPool eval_pool(config->tracking_threads + config->mapping_threads);  // both sides idle now
+  const nlohmann::json quality =
+      render_quality_json(final_map, log.samples, config->raster, eval_pool);
   nlohmann::json summary = make_summary(o, src.info().name, stats, log, final_map,
                                         pipeline.last_frame(), refine_s, quality);
   add_budget_json(*config, log, final_map, summary);
   summary["masking"] = masking_json(*config, log);
   if (o.source.spec == "synthetic" && o.source.synthetic.moving_object) {
-    summary["masking"]["ghost"] = ghost_residue_json(final_map, log.samples, o.source.synthetic,
-                                                     config->processing.width, config->raster);
+    summary["masking"]["ghost"] =
+        ghost_residue_json(final_map, log.samples, o.source.synthetic, config->processing.width,
+                           config->raster, eval_pool);
   }
   const double fps = summary["fps"].get<double>();
-  if (auto e = write_outputs(o, log, final_map, config->raster, summary)) {
+  if (auto e = write_outputs(o, log, final_map, config->raster, eval_pool, summary)) {
     spdlog::error("{}", e->to_string());
     return 1;
   }

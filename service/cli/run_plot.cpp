@@ -164,7 +164,7 @@ void draw_error(cv::Mat& img, cv::Rect panel, const Trajectory& gt, const Trajec
 }
 
 void draw_samples(cv::Mat& img, cv::Rect panel, const std::vector<EvalSample>& samples,
-                  const GaussianMap& map, const raster::RasterConfig& raster_config) {
+                  const GaussianMap& map, const raster::RasterConfig& raster_config, Executor& ex) {
   text(img, "input (prior mask in red) | final map at the estimated pose",
        {panel.x + 10, panel.y + 20});
   std::vector<const EvalSample*> picks;
@@ -176,7 +176,7 @@ void draw_samples(cv::Mat& img, cv::Rect panel, const std::vector<EvalSample>& s
     const EvalSample* s = strided[std::min(strided.size() - 1, k * (strided.size() - 1) / 2)];
     if (picks.empty() || picks.back() != s) picks.push_back(s);
   }
-  raster::Rasterizer raster(raster_config);
+  raster::Rasterizer raster(raster_config, ex);
   int x = panel.x + 10;
   for (const EvalSample* s : picks) {
     const int h = std::min(kSamplesH - 50, kThumbW * s->rgb8.rows / std::max(1, s->rgb8.cols));
@@ -208,11 +208,11 @@ void draw_samples(cv::Mat& img, cv::Rect panel, const std::vector<EvalSample>& s
 Status write_run_report_png(const std::filesystem::path& path, const Trajectory& ground_truth,
                             const Trajectory& estimate, const std::vector<StateMark>& states,
                             const std::vector<EvalSample>& samples, const GaussianMap& map,
-                            const raster::RasterConfig& raster) {
+                            const raster::RasterConfig& raster, Executor& ex) {
   cv::Mat img(kPanelH + kSamplesH, 2 * kPanelW, CV_8UC3, cv::Scalar(255, 255, 255));
   draw_trajectories(img, cv::Rect(0, 0, kPanelW, kPanelH), ground_truth, estimate);
   draw_error(img, cv::Rect(kPanelW, 0, kPanelW, kPanelH), ground_truth, estimate, states);
-  draw_samples(img, cv::Rect(0, kPanelH, 2 * kPanelW, kSamplesH), samples, map, raster);
+  draw_samples(img, cv::Rect(0, kPanelH, 2 * kPanelW, kSamplesH), samples, map, raster, ex);
   try {
     if (!cv::imwrite(path.string(), img)) {
       return Error{ErrorCode::kIoError, "cannot write " + path.string()};

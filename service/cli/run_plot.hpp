@@ -23,10 +23,10 @@ struct StateMark {
   TrackingState state = TrackingState::kTracking;
 };
 
-/// Writes the report to `path` (PNG).
+/// Writes the report to `path` (PNG); its renders run on `ex`.
 Status write_run_report_png(const std::filesystem::path& path, const Trajectory& ground_truth,
                             const Trajectory& estimate, const std::vector<StateMark>& states,
                             const std::vector<EvalSample>& samples, const GaussianMap& map,
-                            const raster::RasterConfig& raster);
+                            const raster::RasterConfig& raster, Executor& ex);
 
 }  // namespace splatmap::cli

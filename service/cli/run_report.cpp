@@ -28,14 +28,14 @@ nlohmann::json mean_or_null(const std::vector<double>& v) {
 
 nlohmann::json ghost_residue_json(const GaussianMap& map, const std::vector<EvalSample>& samples,
                                   const SyntheticConfig& synthetic, int processing_width,
-                                  const raster::RasterConfig& raster_config) {
+                                  const raster::RasterConfig& raster_config, Executor& ex) {
   constexpr float kDiffers = 0.1f;
   SyntheticConfig with = synthetic, without = synthetic;
   with.moving_object = true;
   without.moving_object = false;
   with.depth_noise = without.depth_noise = false;
   const SyntheticSource person(with), empty(without);
-  raster::Rasterizer raster(raster_config);
+  raster::Rasterizer raster(raster_config, ex);
   ProcessingConfig processing;
   processing.width = processing_width;
   RgbdFrame frame;
@@ -82,8 +82,8 @@ nlohmann::json ghost_residue_json(const GaussianMap& map, const std::vector<Eval
 }
 
 nlohmann::json render_quality_json(const GaussianMap& map, const std::vector<EvalSample>& samples,
-                                   const raster::RasterConfig& raster_config) {
-  raster::Rasterizer raster(raster_config);
+                                   const raster::RasterConfig& raster_config, Executor& ex) {
+  raster::Rasterizer raster(raster_config, ex);
   std::vector<double> psnr[3], ssim[3];      // all, keyframes, non-keyframes
   std::vector<double> psnr_d[3], ssim_d[3];  // the same on valid-depth pixels
   cv::Mat render8;

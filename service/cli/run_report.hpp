@@ -36,8 +36,9 @@ struct EvalSample {
 /// included), "non_keyframes" = the strided samples that are not keyframes (views the map was
 /// not optimised on), "keyframes" = every keyframe. Null where a group is empty. The same again
 /// over the pixels with valid observed depth only: "psnr_db_valid_depth", "ssim_valid_depth".
+/// Renders run on `ex`.
 nlohmann::json render_quality_json(const GaussianMap& map, const std::vector<EvalSample>& samples,
-                                   const raster::RasterConfig& raster);
+                                   const raster::RasterConfig& raster, Executor& ex);
 
 /// Ghost residue of a synthetic run with the moving person (issue 13): the final map rendered at
 /// each strided sample's estimated pose against the person-free scene rendered at its
@@ -47,7 +48,7 @@ nlohmann::json render_quality_json(const GaussianMap& map, const std::vector<Eva
 /// other pixels: the map's error floor), "samples"}; null without samples with ground truth.
 nlohmann::json ghost_residue_json(const GaussianMap& map, const std::vector<EvalSample>& samples,
                                   const SyntheticConfig& synthetic, int processing_width,
-                                  const raster::RasterConfig& raster);
+                                  const raster::RasterConfig& raster, Executor& ex);
 
 /// ATE (SE(3)-aligned RMSE etc.) of `estimate` against `ground_truth`, or null.
 nlohmann::json ate_json(const Trajectory& ground_truth, const Trajectory& estimate);

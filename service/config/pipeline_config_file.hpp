@@ -43,10 +43,8 @@ inline constexpr std::array<std::pair<MergeCovariance, std::string_view>, 2> kMe
     }};
 constexpr const auto& config_enum_names(MergeCovariance) { return kMergeCovarianceNames; }
 
-/// Fields of the structs that the file does not hold, each with the reason.
-inline constexpr std::array<UnlistedConfigField, 1> kUnlistedConfigFields = {{
-    {"raster.num_threads", "set per side from tracking_threads and mapping_threads"},
-}};
+/// Fields of the structs that the file does not hold, each with the reason (none today).
+inline constexpr std::array<UnlistedConfigField, 0> kUnlistedConfigFields = {};
 
 /// Calls v(dotted_name, field, doc) for every field of `c`, grouped by section (the order of
 /// the printed file). `doc` is the field's `///` comment in its struct. C is PipelineConfig or
@@ -243,7 +241,7 @@ void visit_pipeline_config_fields(C& c, Visitor&& v) {
     "keyframes kept beyond the window (uniform sample), >= 0");
   v("masking.backtrack_pixel_stride", c.masking.backtrack_pixel_stride,
     "history views render every n-th pixel in x and y (>= 1)");
-  // raster::RasterConfig, core/raster/rasterizer.hpp (num_threads: see kUnlistedConfigFields)
+  // raster::RasterConfig, core/raster/rasterizer.hpp
   v("raster.near_m", c.raster.near_m, "Gaussians with camera z below this are culled, metres");
   v("raster.low_pass_px2", c.raster.low_pass_px2,
     "EWA low-pass: added to the 2D covariance diagonal, px^2");
@@ -252,8 +250,8 @@ void visit_pipeline_config_fields(C& c, Visitor&& v) {
   v("raster.transmittance_min", c.raster.transmittance_min,
     "stop compositing a pixel below this transmittance");
   // PipelineConfig, core/pipeline/slam_pipeline.hpp
-  v("tracking_threads", c.tracking_threads, "rasterizer threads of the tracking side (>= 1)");
-  v("mapping_threads", c.mapping_threads, "rasterizer threads of the mapping side (>= 1)");
+  v("tracking_threads", c.tracking_threads, "threads the service gives the tracking side (>= 1)");
+  v("mapping_threads", c.mapping_threads, "threads the service gives the mapping side (>= 1)");
 }
 
 /// Parses YAML text over `base`: keys present replace base's values, absent ones keep them.

@@ -125,7 +125,8 @@ void run_pass(Daemon::State& s, std::unique_ptr<FrameSource> source, bool first)
     prior = std::make_unique<bus::BusMaskPrior>(*s.masks, d.mask_max_dt_ms / 1000.0,
                                                 d.mask_wait_ms / 1000.0);
   }
-  auto pipeline = std::make_unique<SlamPipeline>(s.config.pipeline, std::move(prior));
+  auto pipeline =
+      std::make_unique<SlamPipeline>(s.config.pipeline, s.pools.executors(), std::move(prior));
   if (first && s.resume_from) {
     const LoadedSnapshot& snap = *s.resume_from;
     pipeline->resume(snap.map, snap.manifest.last_T_w_c, snap.manifest.t_s);

@@ -20,6 +20,7 @@
 #include "service/daemon/publisher.hpp"
 #include "service/daemon/snapshot_store.hpp"
 #include "service/daemon/systemd_notify.hpp"
+#include "service/runtime/thread_pool.hpp"
 
 namespace splatmap {
 
@@ -37,6 +38,7 @@ struct Daemon::State {
   SystemdNotifier notifier;
   ProgressWatchdog watchdog;
   DaemonClock::time_point started = DaemonClock::now();
+  PipelinePools pools{config.pipeline};  // the passes' pipelines run on these (outlive them)
 
   std::unique_ptr<bus::MaskInbox> masks;  // masking.semantic bus: filled by dds (outlives it)
   std::unique_ptr<bus::DdsBus> dds;

@@ -9,7 +9,7 @@ target_link_libraries(splatmap_bench_sources PRIVATE
 add_executable(splatmap_bench_raster bench_raster.cpp
   ../support/raster_scenes.cpp ../support/reference_renderer.cpp)
 target_include_directories(splatmap_bench_raster PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(splatmap_bench_raster PRIVATE splatmap_core splatmap_build_flags)
+target_link_libraries(splatmap_bench_raster PRIVATE splatmap_core splatmap_runtime splatmap_build_flags)
 
 # Bus benchmark (issue 5): pose latency through Publisher + DdsBus to a forked subscriber over
 # loopback Cyclone DDS, and 200k-Gaussian map publication (DDS and an LCM file:// log).

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/raster/rasterizer.hpp"
+#include "service/runtime/thread_pool.hpp"
 #include "tests/support/raster_scenes.hpp"
 #include "tests/support/reference_renderer.hpp"
 
@@ -112,9 +113,8 @@ double reference_ms(const test::RasterScene& scene, int row_stride) {
 }
 
 Row measure(const test::RasterScene& scene, int threads, int runs, double ref_ms) {
-  raster::RasterConfig config;
-  config.num_threads = threads;
-  raster::Rasterizer rasterizer(config);
+  ThreadPool pool(threads);
+  raster::Rasterizer rasterizer(raster::RasterConfig{}, pool);
   const raster::RenderView view{scene.camera, scene.T_c_w, Eigen::Vector3f::Zero()};
   const LossGrad lg = l1_like_grad(scene.camera.width, scene.camera.height);
   const raster::RenderGradInput grad_in{lg.v_color.data(), lg.v_depth.data(), nullptr};

@@ -8,6 +8,7 @@
 
 #include "core/compaction/compaction.hpp"
 #include "core/mapping/gaussian_adam.hpp"
+#include "service/runtime/thread_pool.hpp"
 #include "tests/mapping/mapping_fixtures.hpp"
 
 namespace splatmap::test {
@@ -61,6 +62,7 @@ TEST(MapEdit, ValidatesAndApplies) {
 }
 
 TEST(MapEdit, AdamStateOfUntouchedGaussiansSurvivesBitForBit) {
+  ThreadPool two(2);
   const GaussianMap& fitted = fitted_mapper().map();
   GaussianMap map_a = fitted, map_b = fitted;
   const size_t n = map_a.size();
@@ -85,11 +87,11 @@ TEST(MapEdit, AdamStateOfUntouchedGaussiansSurvivesBitForBit) {
   const AdamRates rates{1e-3f, 1e-2f, 1e-3f, 1e-2f, 1e-2f};
   for (int s = 0; s < 3; ++s) {
     fill();
-    adam_a.step(grads, all, rates, 1, map_a);
-    adam_b.step(grads, all, rates, 1, map_b);
+    adam_a.step(grads, all, rates, serial(), map_a);
+    adam_b.step(grads, all, rates, serial(), map_b);
   }
   CompactionConfig config;
-  const MapEdit edit = plan_compaction(map_a, n * 6 / 10, config, 2, nullptr);
+  const MapEdit edit = plan_compaction(map_a, n * 6 / 10, config, two, nullptr);
   apply_map_edit(edit, map_a);
   adam_a.apply_edit(edit);
   ASSERT_EQ(adam_a.size(), map_a.size());
@@ -119,8 +121,8 @@ TEST(MapEdit, AdamStateOfUntouchedGaussiansSurvivesBitForBit) {
     for (int k = 0; k < 4; ++k) grads_a.v_quats[4 * j + k] = grads.v_quats[4 * i + k];
     grads_a.v_opacity_logits[j] = grads.v_opacity_logits[i];
   }
-  adam_a.step(grads_a, std::vector<uint8_t>(na, 1), rates, 1, map_a);
-  adam_b.step(grads, all, rates, 1, map_b);
+  adam_a.step(grads_a, std::vector<uint8_t>(na, 1), rates, serial(), map_a);
+  adam_b.step(grads, all, rates, serial(), map_b);
   for (size_t i = 0; i < n; ++i) {
     if (remap[i] < 0) continue;
     const size_t j = static_cast<size_t>(remap[i]);
@@ -136,6 +138,7 @@ TEST(MapEdit, AdamStateOfUntouchedGaussiansSurvivesBitForBit) {
 }
 
 TEST(Compaction, EveryMethodReachesItsTarget) {
+  ThreadPool two(2);
   const GaussianMap& fitted = fitted_mapper().map();
   const size_t target = fitted.size() * 4 / 10;
   for (CompactionMethod method : {CompactionMethod::kMasc, CompactionMethod::kRandom,
@@ -144,7 +147,7 @@ TEST(Compaction, EveryMethodReachesItsTarget) {
     config.method = method;
     CompactionReport report;
     GaussianMap map = fitted;
-    const MapEdit edit = plan_compaction(map, target, config, 2, &report);
+    const MapEdit edit = plan_compaction(map, target, config, two, &report);
     ASSERT_FALSE(validate_map_edit(edit, map).has_value()) << compaction_method_name(method);
     apply_map_edit(edit, map);
     EXPECT_LE(map.size(), target) << compaction_method_name(method);
@@ -154,10 +157,11 @@ TEST(Compaction, EveryMethodReachesItsTarget) {
   }
   CompactionConfig none;
   none.method = CompactionMethod::kNone;
-  EXPECT_EQ(plan_compaction(fitted, target, none, 2, nullptr).added.size(), 0u);
+  EXPECT_EQ(plan_compaction(fitted, target, none, two, nullptr).added.size(), 0u);
 }
 
 TEST(Compaction, TinyMapsAndZeroTargets) {
+  ThreadPool two(2);
   for (size_t n = 1; n <= 6; ++n) {
     GaussianMap map;
     for (size_t i = 0; i < n; ++i) {
@@ -172,7 +176,7 @@ TEST(Compaction, TinyMapsAndZeroTargets) {
         CompactionConfig config;
         config.method = method;
         GaussianMap m = map;
-        const MapEdit edit = plan_compaction(m, target, config, 2, nullptr);
+        const MapEdit edit = plan_compaction(m, target, config, two, nullptr);
         ASSERT_FALSE(validate_map_edit(edit, m).has_value());
         apply_map_edit(edit, m);
         EXPECT_LE(m.size(), target) << n << " " << target;
@@ -198,14 +202,16 @@ TEST(Compaction, MascMergesThePairThatContributesLeastFirst) {
   }
   CompactionConfig config;
   config.knn = 1;
-  const MapEdit edit = plan_compaction(map, 3, config, 1, nullptr);
+  const MapEdit edit = plan_compaction(map, 3, config, serial(), nullptr);
   ASSERT_EQ(edit.added.size(), 1u);
   EXPECT_EQ(edit.keep, (std::vector<uint8_t>{1, 1, 0, 0}));  // the unseen pair merged
   config.importance_weight = 0.0;  // without the weighting the pairs tie: the first edge wins
-  EXPECT_EQ(plan_compaction(map, 3, config, 1, nullptr).keep, (std::vector<uint8_t>{0, 0, 1, 1}));
+  EXPECT_EQ(plan_compaction(map, 3, config, serial(), nullptr).keep,
+            (std::vector<uint8_t>{0, 0, 1, 1}));
 }
 
 TEST(Compaction, AFittedMapRendersAlmostTheSameAfterMasc) {
+  ThreadPool two(2);
   Mapper& mapper = fitted_mapper();
   const double before = mean_psnr(mapper.map(), mapper.window());
   std::map<std::string, double> psnr;
@@ -214,7 +220,7 @@ TEST(Compaction, AFittedMapRendersAlmostTheSameAfterMasc) {
     CompactionConfig config;
     config.method = method;
     GaussianMap map = mapper.map();
-    apply_map_edit(plan_compaction(map, map.size() * 6 / 10, config, 2, nullptr), map);
+    apply_map_edit(plan_compaction(map, map.size() * 6 / 10, config, two, nullptr), map);
     psnr[std::string(compaction_method_name(method))] = mean_psnr(map, mapper.window());
   }
   for (const auto& [name, p] : psnr) {
@@ -228,7 +234,7 @@ TEST(Compaction, AFittedMapRendersAlmostTheSameAfterMasc) {
   // One compaction of the pipeline (high water 0.9 -> low water 0.7 of the cap: 78 % kept):
   // measured 34.46 -> 33.11 dB.
   GaussianMap map = mapper.map();
-  apply_map_edit(plan_compaction(map, map.size() * 7 / 9, CompactionConfig{}, 2, nullptr), map);
+  apply_map_edit(plan_compaction(map, map.size() * 7 / 9, CompactionConfig{}, two, nullptr), map);
   const double one_step = mean_psnr(map, mapper.window());
   std::printf("  masc to 7/9: %.2f dB\n", one_step);
   EXPECT_GT(one_step, before - 2.0);

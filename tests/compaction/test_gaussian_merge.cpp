@@ -143,9 +143,7 @@ TEST(MomentMatch, TheBarycenterDoesNotKeepTheSecondMoment) {
 
 /// Sum of the rendered opacity of `map` seen frontally from 1 m (the rendered mass).
 double rendered_mass(const GaussianMap& map) {
-  raster::RasterConfig rc;
-  rc.num_threads = 1;
-  raster::Rasterizer raster(rc);
+  raster::Rasterizer raster(raster::RasterConfig{});
   PinholeCamera cam;
   cam.fx = cam.fy = 400.0;
   cam.cx = cam.cy = 99.5;

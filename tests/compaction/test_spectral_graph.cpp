@@ -8,6 +8,7 @@
 
 #include "core/compaction/spectral_graph.hpp"
 #include "core/map/covariance_factor.hpp"
+#include "service/runtime/thread_pool.hpp"
 #include "tests/mapping/mapping_fixtures.hpp"
 
 namespace splatmap {
@@ -28,7 +29,7 @@ TEST(SpectralGraph, SklMatchesItsClosedForm) {
   add(map, Eigen::Vector3f(0, 0, 0), Eigen::Vector3f(0.01f, 0.02f, 0.001f));
   add(map, Eigen::Vector3f(0.005f, 0, 0.001f), Eigen::Vector3f(0.02f, 0.01f, 0.002f));
   add(map, Eigen::Vector3f(0, 0, 0), Eigen::Vector3f(0.01f, 0.02f, 0.001f));
-  const GaussianGeometry g = gaussian_geometry(map, 1);
+  const GaussianGeometry g = gaussian_geometry(map, serial());
   // Axis-aligned: tr terms sum (a_k/b_k + b_k/a_k) over variances, Mahalanobis sum d_k^2 (1/a_k +
   // 1/b_k), D = (tr + maha - 6) / 2.
   const double a[3] = {1e-4, 4e-4, 1e-6}, b[3] = {4e-4, 1e-4, 4e-6}, d[3] = {0.005, 0, 0.001};
@@ -43,11 +44,12 @@ TEST(SpectralGraph, SklMatchesItsClosedForm) {
 }
 
 TEST(SpectralGraph, KnnAndFarthestPointSamplingOnAGrid) {
+  ThreadPool two(2);
   std::vector<Eigen::Vector3f> points;
   for (int y = 0; y < 20; ++y) {
     for (int x = 0; x < 20; ++x) points.emplace_back(0.01f * x, 0.01f * y, 0.0f);
   }
-  const KnnGraph knn = knn_graph(points, 4, 2);
+  const KnnGraph knn = knn_graph(points, 4, two);
   const size_t centre = 10 * 20 + 10;
   for (int r = 0; r < 4; ++r) {
     const Eigen::Vector3f d = points[knn.neighbors[centre * 4 + r]] - points[centre];
@@ -61,14 +63,15 @@ TEST(SpectralGraph, KnnAndFarthestPointSamplingOnAGrid) {
 }
 
 TEST(SpectralGraph, AnchorGraphOfASeededMapHasNoDegenerateRow) {
+  ThreadPool two(2);
   const Keyframe kf = test::trajectory_keyframe(0, 0.0);
   Mapper mapper(test::test_mapper_config(0), test::test_raster_config());
   mapper.add_keyframe(kf);
   const GaussianMap& map = mapper.map();
   ASSERT_GT(map.size(), 3000u);
-  const GaussianGeometry g = gaussian_geometry(map, 2);
+  const GaussianGeometry g = gaussian_geometry(map, two);
   const std::vector<uint32_t> landmarks = farthest_point_sampling(g.mean, map.size() / 50);
-  const AnchorGraph a = anchor_graph(g, landmarks, 4, AffinityBandwidth{}, 2);
+  const AnchorGraph a = anchor_graph(g, landmarks, 4, AffinityBandwidth{}, two);
   const std::vector<double> degrees = anchor_degrees(a);
   for (size_t i = 0; i < map.size(); ++i) {
     float best = 0.0f;
@@ -100,9 +103,9 @@ TEST(SpectralGraph, EmbeddingSeparatesTwoParallelSurfaces) {
       }
     }
   }
-  const GaussianGeometry g = gaussian_geometry(map, 1);
+  const GaussianGeometry g = gaussian_geometry(map, serial());
   const std::vector<uint32_t> landmarks = farthest_point_sampling(g.mean, 40);
-  const AnchorGraph a = anchor_graph(g, landmarks, 6, AffinityBandwidth{}, 1);
+  const AnchorGraph a = anchor_graph(g, landmarks, 6, AffinityBandwidth{}, serial());
   int dims = 0;
   const std::vector<float> emb = spectral_embedding(a, 4, &dims);
   // The same (x, y) on the two layers is further apart in the embedding than grid neighbours.

@@ -252,10 +252,8 @@ TEST(DaemonConfigFile, BadEnumTypeAndKeysAreNamed) {
   EXPECT_EQ(parse_error("source:\n  tum:\n    path: /data\n")
                 .detail.rfind("unknown key source.tum.path (not read from the file: set by the", 0),
             0u);
-  EXPECT_EQ(
-      parse_error("pipeline:\n  raster:\n    num_threads: 2\n")
-          .detail.rfind("unknown key pipeline.raster.num_threads (not read from the file: ", 0),
-      0u);
+  EXPECT_EQ(parse_error("pipeline:\n  raster:\n    num_threads: 2\n").detail,
+            "unknown key pipeline.raster.num_threads");
   EXPECT_EQ(parse_error("logging:\n  level: info\n  level: debug\n").detail,
             "duplicate key logging.level");
   EXPECT_EQ(parse_error("bus:\n  dds: {}\nbus:\n  lcm: {}\n").detail, "duplicate key bus");

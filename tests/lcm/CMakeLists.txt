@@ -17,7 +17,7 @@ add_custom_target(splatmap_test_lcm_py DEPENDS ${_lcm_py_out}/splatmap_lcm/__ini
 splatmap_add_test(NAME splatmap_test_lcm LABEL bus
   SOURCES test_lcm_messages.cpp test_lcm_bus.cpp test_lcmlog_source.cpp test_lcm_replay.cpp
           test_lcm_python.cpp test_record_cli.cpp
-  LIBS splatmap_bus splatmap_io splatmap_core splatmap_drivers nlohmann_json::nlohmann_json)
+  LIBS splatmap_bus splatmap_io splatmap_core splatmap_drivers splatmap_runtime nlohmann_json::nlohmann_json)
 target_compile_definitions(splatmap_test_lcm PRIVATE
   SPLATMAP_LCM_PY_DIR="${_lcm_py_out}"
   SPLATMAP_CLI="$<TARGET_FILE:splatmap>")

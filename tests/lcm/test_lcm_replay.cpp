@@ -9,13 +9,14 @@
 #include "service/bus/lcmlog_source.hpp"
 #include "tests/lcm/lcm_test_util.hpp"
 #include "tests/pipeline/pipeline_fixture.hpp"
+#include "tests/support/pooled_pipeline.hpp"
 
 namespace splatmap {
 namespace {
 
 std::vector<FrameResult> run_pipeline(FrameSource& source,
                                       std::shared_ptr<const GaussianMap>& map) {
-  SlamPipeline pipeline(test::fast_pipeline_config());
+  test::PooledPipeline pipeline(test::fast_pipeline_config());
   std::vector<FrameResult> results;
   RgbdFrame frame;
   while (source.next(frame).status == ReadStatus::kFrame)

@@ -48,11 +48,7 @@ inline MapperConfig test_mapper_config(int iterations = 10) {
   return config;
 }
 
-inline raster::RasterConfig test_raster_config() {
-  raster::RasterConfig config;
-  config.num_threads = 2;
-  return config;
-}
+inline raster::RasterConfig test_raster_config() { return raster::RasterConfig{}; }
 
 /// Full-frame render of `map` at the frame's camera and pose T_w_c.
 inline const raster::RenderOutput& render_at(raster::Rasterizer& raster, const GaussianMap& map,

@@ -89,7 +89,7 @@ int64_t floaters_against(const GaussianMap& map, const Keyframe& kf) {
   t.max_scale_m = 1e3f;
   std::vector<uint8_t> keep;
   std::vector<uint32_t> votes;
-  return mark_prunable(map, std::deque<Keyframe>{kf}, t, 1, keep, votes).floaters;
+  return mark_prunable(map, std::deque<Keyframe>{kf}, t, serial(), keep, votes).floaters;
 }
 
 TEST(Mapper, PruningRemovesFloatersSeededFromBadDepth) {

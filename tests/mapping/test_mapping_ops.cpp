@@ -9,6 +9,7 @@
 #include "core/mapping/gaussian_adam.hpp"
 #include "core/mapping/map_expansion.hpp"
 #include "core/mapping/map_pruning.hpp"
+#include "service/runtime/thread_pool.hpp"
 #include "tests/mapping/mapping_fixtures.hpp"
 
 namespace splatmap::test {
@@ -53,6 +54,7 @@ raster::RenderGradients fake_grads(const std::vector<int>& ids, int step) {
 constexpr AdamRates kRates{1e-3f, 1e-2f, 1e-3f, 5e-2f, 2e-2f};
 
 TEST(GaussianAdam, RemapMatchesOptimisingTheKeptGaussiansAlone) {
+  ThreadPool two(2);
   const std::vector<int> all = {0, 1, 2, 3, 4, 5};
   const std::vector<int> kept = {0, 2, 3, 5};
   GaussianMap full = random_map(all.size(), 3);
@@ -65,8 +67,8 @@ TEST(GaussianAdam, RemapMatchesOptimisingTheKeptGaussiansAlone) {
     std::vector<uint8_t> active(all.size(), 1);
     if (step == 1) active[2] = 0;  // Gaussian 2 not visible in this step
     std::vector<uint8_t> active_alone = {1, static_cast<uint8_t>(step == 1 ? 0 : 1), 1, 1};
-    adam_full.step(fake_grads(all, step), active, kRates, 2, full);
-    adam_alone.step(fake_grads(kept, step), active_alone, kRates, 1, alone);
+    adam_full.step(fake_grads(all, step), active, kRates, two, full);
+    adam_alone.step(fake_grads(kept, step), active_alone, kRates, serial(), alone);
   }
   std::vector<uint8_t> keep = {1, 0, 1, 1, 0, 1};
   adam_full.apply_remap(full.compact(keep));
@@ -74,8 +76,8 @@ TEST(GaussianAdam, RemapMatchesOptimisingTheKeptGaussiansAlone) {
   EXPECT_EQ(adam_full.steps(1), 2u);  // old Gaussian 2 skipped one step
   for (int step = 3; step < 5; ++step) {
     const std::vector<uint8_t> active(kept.size(), 1);
-    adam_full.step(fake_grads(kept, step), active, kRates, 2, full);
-    adam_alone.step(fake_grads(kept, step), active, kRates, 1, alone);
+    adam_full.step(fake_grads(kept, step), active, kRates, two, full);
+    adam_alone.step(fake_grads(kept, step), active, kRates, serial(), alone);
   }
   for (size_t i = 0; i < kept.size(); ++i) {
     const GaussianParams a = full.get(i), b = alone.get(i);
@@ -93,14 +95,14 @@ TEST(GaussianAdam, AppendedGaussiansStartFreshAndInactiveOnesStayPut) {
   adam.resize(map.size());
   const std::vector<int> ids = {0, 1, 2, 3};
   for (int step = 0; step < 20; ++step) {
-    adam.step(fake_grads(ids, step), std::vector<uint8_t>(4, 1), kRates, 1, map);
+    adam.step(fake_grads(ids, step), std::vector<uint8_t>(4, 1), kRates, serial(), map);
   }
   map.push_back(random_map(1, 9).get(0));  // expansion appends a Gaussian
   adam.resize(map.size());
   const GaussianMap before = map;
   const std::vector<int> ids5 = {0, 1, 2, 3, 4};
   const raster::RenderGradients g = fake_grads(ids5, 20);
-  adam.step(g, std::vector<uint8_t>{1, 0, 1, 1, 1}, kRates, 1, map);
+  adam.step(g, std::vector<uint8_t>{1, 0, 1, 1, 1}, kRates, serial(), map);
   EXPECT_EQ(adam.steps(4), 1u);
   EXPECT_EQ(adam.steps(1), 20u);
   // Bias-corrected first step of a fresh Gaussian: exactly -lr * sign(g).
@@ -245,6 +247,7 @@ TEST(MapExpansion, SkipMaskSeedsHolesNewSurfacesAndWrongColours) {
 }
 
 TEST(MapPruning, RemovesTransparentOversizedAndFloatingGaussians) {
+  ThreadPool two(2);
   const Keyframe a = trajectory_keyframe(0, 0.0);
   const Keyframe b = trajectory_keyframe(1, 0.2);
   GaussianMap map = seeded_map({a.frame});
@@ -265,7 +268,7 @@ TEST(MapPruning, RemovesTransparentOversizedAndFloatingGaussians) {
   const PruneThresholds t;  // defaults: 0.05 opacity, 0.15 m, 0.05 m, 2 votes
   std::vector<uint8_t> keep;
   std::vector<uint32_t> votes;
-  const PruneCounts c = mark_prunable(map, std::deque<Keyframe>{a, b}, t, 2, keep, votes);
+  const PruneCounts c = mark_prunable(map, std::deque<Keyframe>{a, b}, t, two, keep, votes);
   EXPECT_EQ(c.transparent, 1);
   EXPECT_EQ(c.oversized, 1);
   EXPECT_EQ(keep[n_surface], 0);
@@ -276,7 +279,7 @@ TEST(MapPruning, RemovesTransparentOversizedAndFloatingGaussians) {
   // Seen in free space by one of two keyframes only (the other looks away): kept.
   const Keyframe away = make_keyframe(
       2, a.T_w_c * SE3(so3_exp(Eigen::Vector3d(0.0, 3.1, 0.0)), Eigen::Vector3d::Zero()));
-  mark_prunable(map, std::deque<Keyframe>{a, away}, t, 1, keep, votes);
+  mark_prunable(map, std::deque<Keyframe>{a, away}, t, serial(), keep, votes);
   EXPECT_EQ(votes[n_surface + 2], 1u);
   EXPECT_EQ(keep[n_surface + 2], 1);
 }

@@ -11,6 +11,7 @@
 #include "core/pipeline/slam_pipeline.hpp"
 #include "tests/mapping/mapping_fixtures.hpp"
 #include "tests/pipeline/pipeline_fixture.hpp"
+#include "tests/support/pooled_pipeline.hpp"
 
 namespace splatmap::test {
 namespace {
@@ -162,7 +163,7 @@ PersonRun run_person(const MaskingConfig& masking, int frames) {
   SyntheticSource source(sc);
   PipelineConfig config = fast_pipeline_config();
   config.masking = masking;
-  SlamPipeline pipeline(config);
+  test::PooledPipeline pipeline(config);
   const synthetic::SceneBox& box = source.scene().person;
   PersonRun run;
   RgbdFrame f;
@@ -222,7 +223,7 @@ TEST(MaskingStages, PipelineGivesTrackingTheDilatedPriorAndKeepsTheGroundTruthFo
   config.masking.dilation_px = 0;
   int raw = 0;
   {
-    SlamPipeline p(config);
+    test::PooledPipeline p(config);
     p.track(f);
     raw = dynamic(p.last_frame().weight);
     EXPECT_GT(raw, 50);
@@ -230,14 +231,14 @@ TEST(MaskingStages, PipelineGivesTrackingTheDilatedPriorAndKeepsTheGroundTruthFo
   }
   config.masking.dilation_px = 3;
   {
-    SlamPipeline p(config);
+    test::PooledPipeline p(config);
     const FrameResult r = p.track(f);
     EXPECT_GT(dynamic(p.last_frame().weight), raw + 50);
     EXPECT_NEAR(r.masked_fraction, dynamic(p.last_frame().weight) / (160.0 * 120.0), 1e-6);
   }
   config.masking.semantic = "none";
   {
-    SlamPipeline p(config);
+    test::PooledPipeline p(config);
     const FrameResult r = p.track(f);
     EXPECT_EQ(dynamic(p.last_frame().weight), 0);
     EXPECT_EQ(dynamic(p.last_frame().reference_mask), raw);

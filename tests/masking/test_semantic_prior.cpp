@@ -11,6 +11,7 @@
 #include "core/masking/semantic_prior.hpp"
 #include "core/pipeline/slam_pipeline.hpp"
 #include "tests/mapping/mapping_fixtures.hpp"
+#include "tests/support/pooled_pipeline.hpp"
 
 namespace splatmap {
 namespace {
@@ -73,7 +74,7 @@ TEST(SemanticPrior, OnnxModelMasksWhatItSegments) {
   pc.processing.width = 160;
   pc.masking = config;
   pc.masking.dilation_px = 0;
-  SlamPipeline pipeline(pc);
+  test::PooledPipeline pipeline(pc);
   RgbdFrame raw = to_rgbd_frame(f);
   raw.mask = cv::Mat::zeros(raw.rgb.size(), CV_8UC1);
   raw.mask(person).setTo(255);

@@ -2,9 +2,9 @@
 # and `splatmap run` end to end.
 splatmap_add_test(NAME splatmap_test_pipeline LABEL integration
   SOURCES test_pipeline.cpp test_keyframe_selector.cpp
-  LIBS splatmap_core splatmap_drivers splatmap_io)
+  LIBS splatmap_core splatmap_drivers splatmap_io splatmap_runtime)
 splatmap_add_test(NAME splatmap_test_runner LABEL integration
-  SOURCES test_bounded_queue.cpp test_slam_runner.cpp test_run_cli.cpp
+  SOURCES test_bounded_queue.cpp test_thread_pool.cpp test_slam_runner.cpp test_run_cli.cpp
   LIBS splatmap_runtime splatmap_io nlohmann_json::nlohmann_json)
 target_compile_definitions(splatmap_test_runner PRIVATE SPLATMAP_CLI="$<TARGET_FILE:splatmap>")
 add_dependencies(splatmap_test_runner splatmap)

@@ -9,6 +9,7 @@
 #include "core/pipeline/slam_pipeline.hpp"
 #include "drivers/synthetic/synthetic_source.hpp"
 #include "tests/pipeline/pipeline_fixture.hpp"
+#include "tests/support/pooled_pipeline.hpp"
 #include "tests/support/slam_scenes.hpp"
 
 namespace splatmap {
@@ -18,7 +19,7 @@ SyntheticSource make_source(int frames) { return test::make_synthetic(false, fra
 
 TEST(Pipeline, ShortSyntheticSequenceStaysUnderAteBound) {
   SyntheticSource source = make_source(45);
-  SlamPipeline pipeline(test::fast_pipeline_config());
+  test::PooledPipeline pipeline(test::fast_pipeline_config());
   Trajectory gt, est;
   RgbdFrame frame;
   int keyframes = 0;
@@ -41,7 +42,7 @@ TEST(Pipeline, ShortSyntheticSequenceStaysUnderAteBound) {
 
 TEST(Pipeline, FirstFrameInitialisesAtIdentity) {
   SyntheticSource source = make_source(2);
-  SlamPipeline pipeline(test::fast_pipeline_config());
+  test::PooledPipeline pipeline(test::fast_pipeline_config());
   RgbdFrame frame;
   ASSERT_EQ(source.next(frame).status, ReadStatus::kFrame);
   EXPECT_EQ(pipeline.map_snapshot(), nullptr);
@@ -57,7 +58,7 @@ TEST(Pipeline, FirstFrameInitialisesAtIdentity) {
 // as lost, the map is not updated meanwhile, and tracking recovers when the real frames return.
 TEST(Pipeline, SwappedFramesAreLostThenRecovered) {
   SyntheticSource source = make_source(40);
-  SlamPipeline pipeline(test::fast_pipeline_config());
+  test::PooledPipeline pipeline(test::fast_pipeline_config());
   RgbdFrame frame;
   SE3 T_gt0;
   for (int i = 0; i < 15; ++i) {
@@ -104,7 +105,7 @@ TEST(Pipeline, UnrelatedFramesForTwoSecondsStartASegmentThenTrackingReturnsToThe
   constexpr int kBefore = 30, kAway = 60, kAfter = 60;  // frames at 30 Hz
   constexpr double kFrameS = 1.0 / 30.0;
   SyntheticSource source = make_source(kBefore + kAfter);
-  SlamPipeline pipeline(test::fast_pipeline_config());
+  test::PooledPipeline pipeline(test::fast_pipeline_config());
   Vector6d xi = Vector6d::Zero();
   xi(4) = 3.14159;  // about camera y (down): looking backwards
   const SE3 T_w_away = SyntheticSource::pose_at(0.5) * SE3::exp(xi);
@@ -161,7 +162,7 @@ TEST(Pipeline, UnrelatedFramesForTwoSecondsStartASegmentThenTrackingReturnsToThe
 TEST(Pipeline, FastMotionIsTrackedWithTheShippedDefaults) {
   constexpr int kStep = 6;
   SyntheticSource source = make_source(300);
-  SlamPipeline pipeline(PipelineConfig{});
+  test::PooledPipeline pipeline(PipelineConfig{});
   Trajectory gt, est;
   RgbdFrame frame;
   int lost = 0;
@@ -233,7 +234,7 @@ TEST(Pipeline, ResumesFromASavedMapAndPose) {
   double t_last = 0.0;
   std::shared_ptr<const GaussianMap> saved;
   {
-    SlamPipeline first(test::fast_pipeline_config());
+    test::PooledPipeline first(test::fast_pipeline_config());
     for (int i = 0; i < 25; ++i) {
       ASSERT_EQ(source.next(frame).status, ReadStatus::kFrame);
       const FrameResult r = first.process(frame);
@@ -243,7 +244,7 @@ TEST(Pipeline, ResumesFromASavedMapAndPose) {
     saved = first.map_snapshot();
   }
   ASSERT_NE(saved, nullptr);
-  SlamPipeline second(test::fast_pipeline_config());
+  test::PooledPipeline second(test::fast_pipeline_config());
   second.resume(*saved, T_w_c_last, t_last);
   ASSERT_NE(second.map_snapshot(), nullptr);
   EXPECT_EQ(second.map_snapshot()->size(), saved->size());

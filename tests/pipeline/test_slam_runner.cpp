@@ -10,6 +10,7 @@
 #include "drivers/synthetic/synthetic_source.hpp"
 #include "service/runtime/slam_runner.hpp"
 #include "tests/pipeline/pipeline_fixture.hpp"
+#include "tests/support/pooled_pipeline.hpp"
 #include "tests/support/slam_scenes.hpp"
 
 namespace splatmap {
@@ -40,7 +41,7 @@ TEST(SlamRunner, AsyncMappingTracksEveryFrameAndMapsKeyframes) {
   PipelineConfig config = test::fast_pipeline_config();
   config.tracking_threads = 1;
   config.mapping_threads = 1;
-  SlamPipeline pipeline(config);
+  test::PooledPipeline pipeline(config);
   RunnerConfig rc;
   rc.async_mapping = true;
   SlamRunner runner(pipeline, source, rc);
@@ -68,7 +69,7 @@ TEST(SlamRunner, AsyncMappingTracksEveryFrameAndMapsKeyframes) {
 
 TEST(SlamRunner, LiveSourceDropsFramesWhenTrackingFallsBehind) {
   SyntheticSource source = make_source(40);
-  SlamPipeline pipeline(test::fast_pipeline_config());
+  test::PooledPipeline pipeline(test::fast_pipeline_config());
   RunnerConfig rc;
   rc.drop_frames = true;
   rc.frame_queue = 1;
@@ -84,7 +85,7 @@ TEST(SlamRunner, LiveSourceDropsFramesWhenTrackingFallsBehind) {
 
 TEST(SlamRunner, StopFlagAndSkippedFrames) {
   FlakySource source(60);
-  SlamPipeline pipeline(test::fast_pipeline_config());
+  test::PooledPipeline pipeline(test::fast_pipeline_config());
   SlamRunner runner(pipeline, source, RunnerConfig{});
   std::atomic<bool> stop{false};
   int skips = 0;
@@ -105,7 +106,7 @@ TEST(SlamRunner, StopFlagAndSkippedFrames) {
 
 TEST(SlamRunner, MaxFramesAndSkipsAreCounted) {
   FlakySource source(30);
-  SlamPipeline pipeline(test::fast_pipeline_config());
+  test::PooledPipeline pipeline(test::fast_pipeline_config());
   RunnerConfig rc;
   rc.max_frames = 12;
   SlamRunner runner(pipeline, source, rc);

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <random>
 
+#include "service/runtime/thread_pool.hpp"
+
 namespace splatmap::test {
 namespace {
 
@@ -190,7 +192,6 @@ void expect_forward_matches(const raster::RenderOutput& fast, const RefOutput& r
 raster::RasterConfig fd_config() {
   raster::RasterConfig c;
   c.alpha_min = kFdAlphaMin;
-  c.num_threads = 1;
   return c;
 }
 
@@ -198,7 +199,8 @@ GradCheckReport check_gradients(const GaussianMap& map, const raster::RenderView
                                 const raster::RasterConfig& config,
                                 const raster::RenderSubset& subset, const LossWeights& weights,
                                 const GradCheckOptions& o, raster::RenderGradients* fast_grads) {
-  raster::Rasterizer rasterizer(config);
+  ThreadPool pool(o.threads);
+  raster::Rasterizer rasterizer(config, pool);
   rasterizer.forward(map, view, subset);
   raster::RenderGradients g;
   rasterizer.backward(weights.grad_input(), g);

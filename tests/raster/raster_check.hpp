@@ -49,6 +49,7 @@ struct GradCheckOptions {
   std::vector<int> gaussians;  ///< Gaussians to check (empty = all)
   bool check_pose = true;
   double max_skipped_fraction = 0.2;  ///< FDs straddling a discrete decision are skipped
+  int threads = 1;                    ///< the fast renderer's pool (service/runtime/thread_pool)
 };
 
 struct GradCheckReport {

@@ -89,12 +89,14 @@ TEST(RasterGradients, RandomScenesSmallAlphaMin) {
 }
 
 TEST(RasterGradients, RandomScenesDefaultConfigTwoThreads) {
-  raster::RasterConfig config;
-  config.num_threads = 2;
+  const raster::RasterConfig config;
+  GradCheckOptions two_threads;
+  two_threads.threads = 2;
   for (uint32_t seed = 5; seed <= 6; ++seed) {
     const RasterScene scene = make_random_scene({}, seed);
-    const GradCheckReport r = check_gradients(scene.map, make_view(scene, {0.5f, 0.5f, 0.5f}),
-                                              config, {}, random_weights(64, 48, seed), {});
+    const GradCheckReport r =
+        check_gradients(scene.map, make_view(scene, {0.5f, 0.5f, 0.5f}), config, {},
+                        random_weights(64, 48, seed), two_threads);
     EXPECT_GT(r.checked, 250) << "seed " << seed;
   }
 }

@@ -97,7 +97,6 @@ TEST(RasterConfig, ValidateNamesTheField) {
       {"alpha_max", [](raster::RasterConfig& c) { c.alpha_max = kNan; }},
       {"transmittance_min", [](raster::RasterConfig& c) { c.transmittance_min = -0.5f; }},
       {"transmittance_min", [](raster::RasterConfig& c) { c.transmittance_min = 1.5f; }},
-      {"num_threads", [](raster::RasterConfig& c) { c.num_threads = 0; }},
   };
   for (const Case& k : cases) {
     raster::RasterConfig c;

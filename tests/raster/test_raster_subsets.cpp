@@ -7,6 +7,7 @@
 #include <random>
 #include <utility>
 
+#include "service/runtime/thread_pool.hpp"
 #include "tests/raster/raster_check.hpp"
 
 namespace splatmap::test {
@@ -151,9 +152,8 @@ struct Snapshot {
 };
 
 Snapshot run(const RasterScene& scene, const raster::RenderSubset& subset, int threads) {
-  raster::RasterConfig config;
-  config.num_threads = threads;
-  raster::Rasterizer r(config);
+  ThreadPool pool(threads);
+  raster::Rasterizer r(raster::RasterConfig{}, pool);
   Snapshot s{r.forward(scene.map, make_view(scene, kBackground), subset), {}};
   const LossWeights w = random_weights(scene.camera.width, scene.camera.height, 36);
   r.backward(w.grad_input(), s.grads);

@@ -154,7 +154,6 @@ TEST(PipelineConfigFile, EveryFieldRoundTripsAtANonDefaultValue) {
 TEST(PipelineConfigFile, OverridesNestedValuesAndKeepsTheBase) {
   PipelineConfig base;
   base.mapping.window_size = 3;
-  base.raster.num_threads = 5;  // not in the file: kept as given
   const PipelineConfig c = parse_ok(
       "processing:\n  width: 160\ntracking:\n  fine_enabled: false\n  coarse:\n"
       "    pyramid_levels: 2\n    photo_weight: 0.25\nmapping:\n  seed: 4000000000\n"
@@ -169,7 +168,6 @@ TEST(PipelineConfigFile, OverridesNestedValuesAndKeepsTheBase) {
   expected.raster.alpha_min = 0.01f;
   expected.tracking_threads = 2;
   expect_same_fields(expected, c);
-  EXPECT_EQ(c.raster.num_threads, 5);
   expect_same_fields(base, parse_ok("", base));
   expect_same_fields(base, parse_ok("# only a comment\n", base));
 }
@@ -181,9 +179,8 @@ TEST(PipelineConfigFile, UnknownKeyIsNamed) {
   EXPECT_EQ(e.code, ErrorCode::kParseError);
   EXPECT_EQ(e.detail, "unknown key trackng");
   EXPECT_EQ(parse_error("mapping:\n  coarse:\n    x: 1\n").detail, "unknown key mapping.coarse");
-  EXPECT_EQ(parse_error("raster:\n  num_threads: 4\n")
-                .detail.rfind("unknown key raster.num_threads (not read from the file: ", 0),
-            0u);
+  // Threads are not a rasterizer setting (the service gives each side its pool).
+  EXPECT_EQ(parse_error("raster:\n  num_threads: 4\n").detail, "unknown key raster.num_threads");
   EXPECT_EQ(parse_error("mapping:\n  seed: 1\n  seed: 2\n").detail, "duplicate key mapping.seed");
 }
 

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "core/tracking/fine_tracker.hpp"
+#include "service/runtime/thread_pool.hpp"
 #include "tests/support/slam_scenes.hpp"
 
 namespace splatmap::test {
@@ -109,9 +110,8 @@ FineTrackerConfig accuracy_config() {
 
 FineResult refine(const Scene& s, const FineTrackerConfig& config, const SE3& T_start,
                   double budget_ms = 0.0, int num_threads = 2) {
-  raster::RasterConfig raster_config;
-  raster_config.num_threads = num_threads;
-  raster::Rasterizer raster(raster_config);
+  ThreadPool pool(num_threads);
+  raster::Rasterizer raster(raster::RasterConfig{}, pool);
   FineTracker tracker(config);
   return tracker.refine(raster, s.map, s.target, T_start, budget_ms);
 }

@@ -1,7 +1,8 @@
 #pragma once
-// Data-parallel loop for core stages. The thread count comes from the caller's config; there is no
-// global pool. Work is split into `num_threads` contiguous chunks, so chunk boundaries (and thus
-// any per-chunk reduction order) depend only on the inputs: results are deterministic.
+// Data-parallel rows for the synthetic source's renders (drivers may start threads; core may not:
+// its loops run on an Executor the service gives, core/common/executor.hpp). Threads are started
+// per call (one frame's render: tens of microseconds against milliseconds). Work is split into
+// `num_threads` contiguous chunks, so the bytes rendered do not depend on the thread count.
 
 #include <algorithm>
 #include <cstdint>
@@ -27,14 +28,6 @@ void parallel_for_chunks(int64_t n, int num_threads, Fn&& fn) {
   }
   fn(bound(0), bound(1), 0);
   for (auto& w : workers) w.join();
-}
-
-/// Calls fn(i) for every i in [0, n).
-template <class Fn>
-void parallel_for(int64_t n, int num_threads, Fn&& fn) {
-  parallel_for_chunks(n, num_threads, [&](int64_t b, int64_t e, int) {
-    for (int64_t i = b; i < e; ++i) fn(i);
-  });
 }
 
 }  // namespace splatmap

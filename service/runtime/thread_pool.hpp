@@ -1,0 +1,58 @@
+#pragma once
+// The service's worker threads for core's data-parallel loops (core/common/executor.hpp). One pool
+// per pipeline side (tracking, mapping), made by whoever runs the pipeline and kept for its life:
+// core stages start no threads. Chunk c runs on worker c (chunk 0 on the calling thread). Between
+// loops the workers spin briefly (the loops of one render follow each other within microseconds),
+// then sleep on a condition variable; the caller waits for the last chunk the same way.
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "core/common/executor.hpp"
+#include "core/pipeline/slam_pipeline.hpp"
+
+namespace splatmap {
+
+class ThreadPool final : public Executor {
+ public:
+  /// Starts threads - 1 workers (none for threads <= 1).
+  explicit ThreadPool(int threads);
+  ~ThreadPool() override;
+  ThreadPool(const ThreadPool&) = delete;
+  ThreadPool& operator=(const ThreadPool&) = delete;
+
+  int concurrency() const override { return threads_; }
+  void run(int chunks, Task task, void* ctx) override;
+
+ private:
+  void worker_loop(int index);
+
+  const int threads_;
+  std::vector<std::thread> workers_;
+  std::mutex mutex_;
+  std::condition_variable wake_;  // a new task, or stop
+  std::condition_variable done_;  // the last worker finished its chunk
+  std::atomic<uint64_t> generation_{0};
+  std::atomic<int> pending_{0};
+  Task task_ = nullptr;  // guarded by mutex_, with ctx_, chunks_, stop_
+  void* ctx_ = nullptr;
+  int chunks_ = 0;
+  bool stop_ = false;
+};
+
+/// The two pools a SlamPipeline runs on, sized by its config's tracking_threads and
+/// mapping_threads. Must outlive the pipeline.
+struct PipelinePools {
+  explicit PipelinePools(const PipelineConfig& config)
+      : tracking(config.tracking_threads), mapping(config.mapping_threads) {}
+  PipelineExecutors executors() { return {&tracking, &mapping}; }
+
+  ThreadPool tracking;
+  ThreadPool mapping;
+};
+
+}  // namespace splatmap
