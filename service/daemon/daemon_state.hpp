@@ -95,6 +95,7 @@ struct Daemon::State {
   DaemonClock::time_point next_map;
   DaemonClock::time_point next_snapshot;
   DaemonClock::time_point next_watchdog;
+  DaemonClock::time_point next_heap_release;
 };
 
 // daemon_tasks.cpp: the main thread's work.
@@ -110,6 +111,15 @@ void reload_config(Daemon::State& s);
 /// Runs the periodic tasks that are due; returns the time of the next one.
 DaemonClock::time_point run_due_tasks(Daemon::State& s, DaemonClock::time_point now);
 double resident_mib();
+/// Heap bytes the allocator has handed out and not had back (glibc; 0 elsewhere), MiB.
+double heap_in_use_mib();
+/// Seconds between returns of the allocator's free pages to the system (release_free_heap).
+inline constexpr double kHeapReleasePeriodS = 5.0;
+/// Returns the free pages of every malloc arena to the system (glibc malloc_trim; a no-op
+/// elsewhere). Without it the daemon's RSS grows over hours: each thread's arena keeps the
+/// pages of the map copies, keyframes and messages it freed (measured in a soak: 264 MB held
+/// for 113 MB in use, 13 arenas).
+void release_free_heap();
 
 /// A period in seconds as milliseconds (config values are validated to be 10 ms .. a day).
 inline std::chrono::milliseconds period_ms(double s) {

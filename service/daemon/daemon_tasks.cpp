@@ -3,6 +3,10 @@
 
 #include <spdlog/spdlog.h>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -56,6 +60,21 @@ double resident_mib() {
     if (line.rfind(kKey, 0) == 0) return std::stod(line.substr(kKey.size())) / 1024.0;  // kB
   }
   return 0.0;
+}
+
+double heap_in_use_mib() {
+#if defined(__GLIBC__)
+  const struct mallinfo2 info = mallinfo2();
+  return static_cast<double>(info.uordblks + info.hblkhd) / (1024.0 * 1024.0);
+#else
+  return 0.0;
+#endif
+}
+
+void release_free_heap() {
+#if defined(__GLIBC__)
+  malloc_trim(0);
+#endif
 }
 
 bus::StatusMessage make_status(Daemon::State& s) {
@@ -133,14 +152,14 @@ void publish_status(Daemon::State& s) {
   spdlog::info(
       "status: frame {} {} {:.1f} fps (coverage {:.2f}, {} lost) | map {}/{} Gaussians v{}, {} "
       "compactions, {:.0f} MiB (copies {:.0f}, optimiser {:.0f}, rasterizers {:.0f}, keyframes "
-      "{:.0f}) | masked {:.0f} %{} | rss {:.0f} MiB | dropped {} frames, {} keyframes, {} "
-      "messages | skipped {} | errors {} | source {}",
+      "{:.0f}) | masked {:.0f} %{} | rss {:.0f} MiB (heap {:.0f} in use) | dropped {} frames, "
+      "{} keyframes, {} messages | skipped {} | errors {} | source {}",
       m.frame_index, tracking_state_name(m.state), m.fps, m.quality.coverage, m.lost_frames,
       m.map_size, cap > 0 ? std::to_string(cap) : "uncapped", m.map_version, compactions,
       memory.total() / kMiB, memory.map_copies / kMiB, memory.optimizer / kMiB,
       memory.rasterizers / kMiB, memory.keyframes / kMiB, 100.0 * m.masking.masked_fraction,
-      masking_detail(s, m.masking), m.rss_mib, m.frames_dropped, m.keyframes_dropped,
-      m.publish_dropped, m.frames_skipped, m.errors, m.source_state);
+      masking_detail(s, m.masking), m.rss_mib, heap_in_use_mib(), m.frames_dropped,
+      m.keyframes_dropped, m.publish_dropped, m.frames_skipped, m.errors, m.source_state);
   s.notifier.status(fmt::format("{} {:.1f} fps, map {} Gaussians, {:.0f} MiB",
                                 tracking_state_name(m.state), m.fps, m.map_size, m.rss_mib));
 }
@@ -237,6 +256,10 @@ void reload_config(Daemon::State& s) {
 }
 
 DaemonClock::time_point run_due_tasks(Daemon::State& s, DaemonClock::time_point now) {
+  if (now >= s.next_heap_release) {
+    release_free_heap();
+    s.next_heap_release = now + period_ms(kHeapReleasePeriodS);
+  }
   if (now >= s.next_status) {
     publish_status(s);
     s.next_status = now + period_ms(s.config.logging.status_period_s);
@@ -245,7 +268,7 @@ DaemonClock::time_point run_due_tasks(Daemon::State& s, DaemonClock::time_point 
     publish_map(s);
     s.next_map = now + period_ms(s.config.publish.map_period_s);
   }
-  DaemonClock::time_point next = std::min(s.next_status, s.next_map);
+  DaemonClock::time_point next = std::min({s.next_status, s.next_map, s.next_heap_release});
   if (s.config.snapshots.period_s > 0.0) {
     if (now >= s.next_snapshot) {
       if (s.next_snapshot != DaemonClock::time_point{}) write_snapshot(s, /*force=*/false);

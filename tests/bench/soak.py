@@ -37,8 +37,8 @@ SNAPSHOT_PERIOD_S = 60
 def proc_sample(pid: int) -> dict:
     status = Path(f"/proc/{pid}/status").read_text().splitlines()
     fields = {line.split(":")[0]: line.split(":")[1].strip() for line in status if ":" in line}
-    return {"rss_mb": int(fields["VmRSS"].split()[0]) / 1024, "threads": int(fields["Threads"]),
-            "fds": len(os.listdir(f"/proc/{pid}/fd"))}
+    return {"rss_mb": int(fields["VmRSS"].split()[0]) / 1024,
+            "fds": len(os.listdir(f"/proc/{pid}/fd")), "threads": int(fields["Threads"])}
 
 
 class LcmTail(threading.Thread):
