@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Runs tests under a sanitizer with clang-14 (deploy/install-deps.sh installs it):
+#   deploy/sanitize.sh thread    TSan: the threaded parts (worker pools, bounded queues, the
+#                                SLAM runner's capture/tracking/mapping threads, the pipeline,
+#                                the publisher, the daemon and its five threads, the DDS mask
+#                                reader's listener)
+#   deploy/sanitize.sh address   ASan + UBSan: every unit and integration test
+# Builds in $SANITIZE_BUILD (default build-tsan / build-asan), then runs ctest there (not the
+# slow label) with the sanitizer set to fail the test on its first report. Extra arguments go
+# to ctest (e.g. -R ThreadPool). Exit status non-zero if a test fails or a sanitizer reports.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+KIND="${1:-}"
+[ $# -gt 0 ] && shift
+case "$KIND" in
+  thread)
+    BUILD="${SANITIZE_BUILD:-$ROOT/build-tsan}"
+    SAN="thread"
+    TARGETS=(splatmap_test_runner splatmap_test_pipeline splatmap_test_daemon splatmap_test_splatmapd
+      splatmap_test_dds_bus splatmapd splatmap)
+    ;;
+  address)
+    BUILD="${SANITIZE_BUILD:-$ROOT/build-asan}"
+    SAN="address;undefined"
+    TARGETS=(all)
+    ;;
+  *)
+    echo "usage: deploy/sanitize.sh thread|address [CTEST ARGS...]" >&2
+    exit 2
+    ;;
+esac
+command -v clang++-14 >/dev/null || { echo "sanitize.sh: clang++-14 missing (deploy/install-deps.sh)"; exit 1; }
+PYTHON="${SPLATMAP_PYTHON:-$ROOT/.venv/bin/python3}"
+if [ ! -f "$BUILD/build.ninja" ]; then
+  CC=clang-14 CXX=clang++-14 cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DSPLATMAP_BUILD_TESTS=ON "-DSPLATMAP_SANITIZE=$SAN" "-DSPLATMAP_PYTHON=$PYTHON" >/dev/null
+fi
+# Reports fail the test (exit code 66 from the sanitizer runtime, in children too). Set before
+# the build: gtest discovery runs the test executables.
+export TSAN_OPTIONS="halt_on_error=1 exitcode=66 second_deadlock_stack=1 suppressions=$ROOT/tests/support/tsan.supp ${TSAN_OPTIONS:-}"
+export ASAN_OPTIONS="detect_leaks=0 exitcode=66 ${ASAN_OPTIONS:-}"
+export UBSAN_OPTIONS="halt_on_error=1 print_stacktrace=1 exitcode=66 ${UBSAN_OPTIONS:-}"
+ninja -C "$BUILD" "${TARGETS[@]}"
+# HeapRelease measures glibc's RSS, which the sanitizers' allocators replace; NOT_BUILT: the
+# executables a thread build leaves out.
+ctest --test-dir "$BUILD" -LE slow -E 'NOT_BUILT|HeapRelease' -j2 --output-on-failure "$@"
