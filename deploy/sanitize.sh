@@ -17,7 +17,7 @@ case "$KIND" in
     BUILD="${SANITIZE_BUILD:-$ROOT/build-tsan}"
     SAN="thread"
     TARGETS=(splatmap_test_runner splatmap_test_pipeline splatmap_test_daemon splatmap_test_splatmapd
-      splatmap_test_dds_bus splatmapd splatmap)
+      splatmap_test_dds_bus splatmap_interop_types splatmapd splatmap)
     ;;
   address)
     BUILD="${SANITIZE_BUILD:-$ROOT/build-asan}"

@@ -264,16 +264,24 @@ std::shared_ptr<const GaussianMap> SlamPipeline::map_snapshot(int64_t* version) 
 }
 
 void SlamPipeline::publish_map() {
-  std::shared_ptr<GaussianMap> next;
+  // A map let go of by every holder comes back through the recycler's mutex, so its readers'
+  // last accesses happen before it is overwritten here (checking use_count() == 1 instead, as
+  // before, is a data race: ThreadSanitizer, deploy/sanitize.sh thread).
+  std::unique_ptr<GaussianMap> next;
   {
-    const std::lock_guard<std::mutex> lock(map_mutex_);
-    if (spare_ && spare_.use_count() == 1) next = std::move(spare_);
+    const std::lock_guard<std::mutex> lock(recycler_->mutex);
+    next = std::move(recycler_->spare);
   }
-  if (!next) next = std::make_shared<GaussianMap>(mapper_.map().sh_degree());
-  *next = mapper_.map();  // copy outside the lock; vectors keep their capacity
+  if (!next) next = std::make_unique<GaussianMap>(mapper_.map().sh_degree());
+  *next = mapper_.map();  // vectors keep their capacity
+  std::shared_ptr<const GaussianMap> shared(
+      next.release(), [recycler = recycler_](const GaussianMap* map) {
+        std::unique_ptr<GaussianMap> back(const_cast<GaussianMap*>(map));
+        const std::lock_guard<std::mutex> lock(recycler->mutex);
+        recycler->spare.swap(back);  // an older spare is freed as `back` goes
+      });
   const std::lock_guard<std::mutex> lock(map_mutex_);
-  spare_ = std::const_pointer_cast<GaussianMap>(published_);
-  published_ = std::move(next);
+  published_ = std::move(shared);
   published_segment_ = mapper_segment_;
   ++map_version_;
 }

@@ -180,7 +180,14 @@ class SlamPipeline {
   // Shared: the published map.
   mutable std::mutex map_mutex_;
   std::shared_ptr<const GaussianMap> published_;
-  std::shared_ptr<GaussianMap> spare_;  // the previous publication, reused when nobody holds it
+  /// Publications nobody holds any more come back here (the deleter of every published map
+  /// puts it back, whichever thread drops the last reference), so publishing does not allocate.
+  /// Shared with those deleters: it outlives the pipeline while a map is still held.
+  struct MapRecycler {
+    std::mutex mutex;
+    std::unique_ptr<GaussianMap> spare;
+  };
+  std::shared_ptr<MapRecycler> recycler_ = std::make_shared<MapRecycler>();
   int64_t map_version_ = 0;
   int published_segment_ = 0;  // segment of published_
   int mapper_segment_ = 0;     // mapping side: segment the mapper's map belongs to
