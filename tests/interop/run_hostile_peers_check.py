@@ -22,7 +22,7 @@ from run_daemon_check import Child, Failed, run_check
 
 HERE = Path(__file__).resolve().parent
 FRAMES = 450
-PEER_SECONDS = 60
+PEER_SECONDS = 180  # outlive the daemon run (deadline 120 s + 30 s); killed when it ends
 
 
 def write_config(work: Path, name: str, domain: int) -> Path:
