@@ -17,6 +17,7 @@ static_assert(std::endian::native == std::endian::little, "LCM depth bytes assum
 constexpr double kUnitQuatTolerance = 1e-9;
 
 using splatmap_lcm::rgbd_frame_t;
+using splatmap_lcm::status_t;
 
 /// Row-major bytes of an image (any continuity).
 void pack_rows(const cv::Mat& image, std::vector<uint8_t>& out) {
@@ -216,6 +217,34 @@ Status decode_lcm_frame(const void* data, int size, rgbd_frame_t& msg) {
   try {
     used = msg.decode(data, 0, size);
   } catch (const std::exception& e) {  // the generated decoder's allocations
+    return bad(e.what());
+  }
+  if (used != size)
+    return bad("decoded " + std::to_string(used) + " of " + std::to_string(size) + " bytes");
+  return std::nullopt;
+}
+
+Status decode_lcm_status(const void* data, int size, status_t& msg) {
+  auto bad = [](const std::string& why) {
+    return Error{ErrorCode::kParseError, "not a valid status_t: " + why};
+  };
+  // The strings are the last two fields; before them everything has a fixed size (an empty
+  // string encodes as its length 1 and the NUL).
+  static const int64_t kSourceLenOffset = status_t{}.getEncodedSize() - 2 * (4 + 1);
+  const auto* p = static_cast<const uint8_t*>(data);
+  int64_t at = kSourceLenOffset;
+  for (const char* name : {"source", "source_state"}) {
+    const int64_t n = int32_at(p, size, at);
+    if (n < 1 || n > size - at - 4) {
+      return bad(std::string(name) + " length " + std::to_string(n) + " does not fit its " +
+                 std::to_string(size) + " bytes");
+    }
+    at += 4 + n;
+  }
+  int used = -1;
+  try {
+    used = msg.decode(data, 0, size);
+  } catch (const std::exception& e) {
     return bad(e.what());
   }
   if (used != size)

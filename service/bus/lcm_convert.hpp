@@ -46,6 +46,10 @@ Status from_lcm_frame(const splatmap_lcm::rgbd_frame_t& msg, RgbdFrame& frame);
 /// fuzzing: the decoder resizes first, up to 2 GiB per array). kParseError when the bytes are
 /// not one whole message.
 Status decode_lcm_frame(const void* data, int size, splatmap_lcm::rgbd_frame_t& msg);
+/// Decodes an encoded status_t for a client, checking its two string lengths first: lcm-gen's
+/// decoder assigns `length - 1` bytes unchecked for a length <= 0 (INT32_MIN: a 2 GiB read past
+/// the buffer; found by fuzz_lcm). kParseError when they do not fit or decoding fails.
+Status decode_lcm_status(const void* data, int size, splatmap_lcm::status_t& msg);
 
 /// Chunks of a map of `num_gaussians` at `chunk_gaussians` (>= 1) per chunk; an empty map is
 /// one chunk.

@@ -104,5 +104,35 @@ TEST(LcmConvert, FrameLengthsAreCheckedBeforeDecoding) {
   EXPECT_EQ(cut->code, ErrorCode::kParseError);
 }
 
+// Found by fuzzing (fuzz_lcm): lcm-gen's status_t decoder assigns `length - 1` bytes of each
+// string unchecked when the length is <= 0; INT32_MIN wraps to a 2 GiB read past the buffer.
+TEST(LcmConvert, StatusStringLengthsAreCheckedBeforeDecoding) {
+  bus::StatusMessage status;
+  status.source = "synthetic";
+  status.source_state = "streaming";
+  const splatmap_lcm::status_t msg = bus::to_lcm_status(status);
+  std::vector<uint8_t> bytes(static_cast<size_t>(msg.getEncodedSize()));
+  ASSERT_EQ(msg.encode(bytes.data(), 0, static_cast<int>(bytes.size())),
+            static_cast<int>(bytes.size()));
+  splatmap_lcm::status_t got;
+  ASSERT_EQ(bus::decode_lcm_status(bytes.data(), static_cast<int>(bytes.size()), got),
+            std::nullopt);
+  EXPECT_EQ(got.source, "synthetic");
+  EXPECT_EQ(got.source_state, "streaming");
+  const int source_at = static_cast<int>(bytes.size()) - (4 + 10) - (4 + 10);
+  const int state_at = source_at + 4 + 10;
+  for (const auto& [at, name] :
+       {std::pair{source_at, "source"}, std::pair{state_at, "source_state"}}) {
+    for (const uint32_t value : {0x80000000u, 0u, 0xffffffffu, 0x7fffffffu}) {
+      std::vector<uint8_t> bad = bytes;
+      for (int b = 0; b < 4; ++b) bad[static_cast<size_t>(at + b)] = (value >> (24 - 8 * b)) & 0xff;
+      const Status s = bus::decode_lcm_status(bad.data(), static_cast<int>(bad.size()), got);
+      ASSERT_TRUE(s.has_value()) << name << " " << value;
+      EXPECT_EQ(s->code, ErrorCode::kParseError);
+      EXPECT_NE(s->detail.find(std::string(name) + " length"), std::string::npos) << s->detail;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace splatmap

@@ -24,14 +24,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       (void)splatmap::bus::from_lcm_frame(msg, frame);
     }
   } else if (mode % 3 == 1) {
-    // status_t is decoded by clients, not the daemon; the generated decoder throws on a string
-    // length of 0 or less (std::string::assign of length - 1), so clients must catch.
+    // status_t is decoded by clients, not the daemon, through decode_lcm_status (lcm-gen's
+    // decoder reads past the buffer for a string length of INT32_MIN).
     splatmap_lcm::status_t msg;
-    try {
-      if (msg.decode(data, 0, static_cast<int>(size)) >= 0) {
-        (void)splatmap::bus::from_lcm_status(msg);
-      }
-    } catch (const std::length_error&) {
+    if (!splatmap::bus::decode_lcm_status(data, static_cast<int>(size), msg)) {
+      (void)splatmap::bus::from_lcm_status(msg);
     }
   } else {
     static const std::filesystem::path path =
