@@ -4,6 +4,7 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <initializer_list>
 #include <limits>
 #include <string>
 
@@ -197,17 +198,19 @@ int64_t int32_at(const uint8_t* p, int64_t size, int64_t at) {
                               (uint32_t{p[at + 2]} << 8) | uint32_t{p[at + 3]});
 }
 
-}  // namespace
-
-Status decode_lcm_frame(const void* data, int size, rgbd_frame_t& msg) {
-  auto bad = [](const std::string& why) {
-    return Error{ErrorCode::kParseError, "not a valid rgbd_frame_t: " + why};
+/// Checks the consecutive variable-length fields that start at byte `at` (each an int32 length
+/// >= min_length, then that many bytes) against `size`, then runs lcm-gen's decoder, which sizes
+/// them unchecked, and requires it to use every byte.
+template <class Msg>
+Status decode_checked(const char* type, const void* data, int size, int64_t at,
+                      std::initializer_list<const char*> lengths, int64_t min_length, Msg& msg) {
+  auto bad = [type](const std::string& why) {
+    return Error{ErrorCode::kParseError, std::string("not a valid ") + type + ": " + why};
   };
   const auto* p = static_cast<const uint8_t*>(data);
-  int64_t at = kRgbSizeOffset;
-  for (const char* name : {"rgb_size", "depth_size", "mask_size"}) {
+  for (const char* name : lengths) {
     const int64_t n = int32_at(p, size, at);
-    if (n < 0 || n > size - at - 4) {
+    if (n < min_length || n > size - at - 4) {
       return bad(std::string(name) + " " + std::to_string(n) + " does not fit its " +
                  std::to_string(size) + " bytes");
     }
@@ -224,32 +227,19 @@ Status decode_lcm_frame(const void* data, int size, rgbd_frame_t& msg) {
   return std::nullopt;
 }
 
+}  // namespace
+
+Status decode_lcm_frame(const void* data, int size, rgbd_frame_t& msg) {
+  return decode_checked("rgbd_frame_t", data, size, kRgbSizeOffset,
+                        {"rgb_size", "depth_size", "mask_size"}, 0, msg);
+}
+
 Status decode_lcm_status(const void* data, int size, status_t& msg) {
-  auto bad = [](const std::string& why) {
-    return Error{ErrorCode::kParseError, "not a valid status_t: " + why};
-  };
   // The strings are the last two fields; before them everything has a fixed size (an empty
-  // string encodes as its length 1 and the NUL).
+  // string encodes as its length 1 and the NUL, and a string's length counts its NUL).
   static const int64_t kSourceLenOffset = status_t{}.getEncodedSize() - 2 * (4 + 1);
-  const auto* p = static_cast<const uint8_t*>(data);
-  int64_t at = kSourceLenOffset;
-  for (const char* name : {"source", "source_state"}) {
-    const int64_t n = int32_at(p, size, at);
-    if (n < 1 || n > size - at - 4) {
-      return bad(std::string(name) + " length " + std::to_string(n) + " does not fit its " +
-                 std::to_string(size) + " bytes");
-    }
-    at += 4 + n;
-  }
-  int used = -1;
-  try {
-    used = msg.decode(data, 0, size);
-  } catch (const std::exception& e) {
-    return bad(e.what());
-  }
-  if (used != size)
-    return bad("decoded " + std::to_string(used) + " of " + std::to_string(size) + " bytes");
-  return std::nullopt;
+  return decode_checked("status_t", data, size, kSourceLenOffset,
+                        {"source length", "source_state length"}, 1, msg);
 }
 
 Status from_lcm_frame(const rgbd_frame_t& m, RgbdFrame& f) {
