@@ -41,7 +41,7 @@ if(EXISTS "${SPLATMAP_DEPLOY_DIR}/config/splatmapd.yaml")
 endif()
 
 set(_examples)
-foreach(_name synthetic-demo.yaml tum-replay.yaml robot-camera.yaml slam.yaml)
+foreach(_name synthetic-demo.yaml tum-replay.yaml robot-camera.yaml low-power.yaml slam.yaml)
   if(EXISTS "${SPLATMAP_DEPLOY_DIR}/config/${_name}")
     list(APPEND _examples "${SPLATMAP_DEPLOY_DIR}/config/${_name}")
   endif()

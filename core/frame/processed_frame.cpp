@@ -76,6 +76,22 @@ BlockDepth block_depth(const RgbdFrame& frame, const ProcessingConfig& config, i
   return out;
 }
 
+/// Mean colour of the source block [x0, x1) x [y0, y1), in [0, 1] (for an integer scale, the
+/// area average cv::INTER_AREA computes, without its 8-bit rounding).
+cv::Vec3f block_colour(const RgbdFrame& frame, int x0, int x1, int y0, int y1) {
+  int sum[3] = {0, 0, 0};
+  for (int y = y0; y < y1; ++y) {
+    const uint8_t* src = frame.rgb.ptr<uint8_t>(y) + 3 * x0;
+    for (int x = x0; x < x1; ++x, src += 3) {
+      sum[0] += src[0];
+      sum[1] += src[1];
+      sum[2] += src[2];
+    }
+  }
+  const float scale = 1.0f / (255.0f * static_cast<float>((x1 - x0) * (y1 - y0)));
+  return {sum[0] * scale, sum[1] * scale, sum[2] * scale};
+}
+
 }  // namespace
 
 void prepare_frame(const RgbdFrame& frame, const ProcessingConfig& config, ProcessedFrame& out) {
@@ -90,14 +106,11 @@ void prepare_frame(const RgbdFrame& frame, const ProcessingConfig& config, Proce
   out.T_w_c_gt = frame.T_w_c_gt;
   out.camera = resized_camera(frame.camera, w, h);
 
-  cv::Mat rgb8;
   if (w == frame.width() && h == frame.height()) {
-    rgb8 = frame.rgb;
+    frame.rgb.convertTo(out.rgb, CV_32FC3, 1.0 / 255.0);
   } else {
-    cv::resize(frame.rgb, rgb8, cv::Size(w, h), 0, 0, cv::INTER_AREA);
+    out.rgb.create(h, w, CV_32FC3);  // filled per block below (cv::resize allocates per call)
   }
-  rgb8.convertTo(out.rgb, CV_32FC3, 1.0 / 255.0);
-  cv::cvtColor(out.rgb, out.gray, cv::COLOR_RGB2GRAY);
 
   out.depth_m.create(h, w, CV_32FC1);
   out.weight.create(h, w, CV_32FC1);
@@ -107,11 +120,15 @@ void prepare_frame(const RgbdFrame& frame, const ProcessingConfig& config, Proce
     for (int x = 0; x < w; ++x) {
       const int x0 = x * frame.width() / w;
       const int x1 = std::max(x0 + 1, (x + 1) * frame.width() / w);
+      if (w != frame.width() || h != frame.height()) {
+        out.rgb.at<cv::Vec3f>(y, x) = block_colour(frame, x0, x1, y0, y1);
+      }
       const BlockDepth b = block_depth(frame, config, x0, x1, y0, y1);
       out.depth_m.at<float>(y, x) = b.depth_m;
       out.weight.at<float>(y, x) = b.masked ? 0.0f : 1.0f;
     }
   }
+  cv::cvtColor(out.rgb, out.gray, cv::COLOR_RGB2GRAY);
 }
 
 RgbdFrame to_rgbd_frame(const ProcessedFrame& frame) {

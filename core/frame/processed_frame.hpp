@@ -41,7 +41,7 @@ struct ProcessedFrame {
   ProcessedFrame clone() const;
 };
 
-/// Downscales (colour: area average; depth: per block, the mean of the valid samples when they lie
+/// Downscales (colour: the mean of each source block; depth: per block, the mean of the valid samples when they lie
 /// on one surface, else the nearest one, so depth is never blended across edges; weight 0 where
 /// any sample of the block is masked) and converts `frame` into `out`, reusing out's buffers when
 /// sizes match. `frame` must pass validate_frame().

@@ -6,6 +6,7 @@
 #include <numeric>
 #include <string>
 
+#include "core/common/buffers.hpp"
 #include "core/raster/covariance.hpp"
 #include "core/raster/workspace.hpp"
 
@@ -96,9 +97,9 @@ void resize_output(RenderOutput& out, int width, int height, size_t n) {
   out.alpha.resize(pixels);
   out.final_transmittance.resize(pixels);
   out.last_contributor.resize(pixels);
-  out.visible.assign(n, 0);
-  out.contribution.assign(n, 0.0f);
-  out.radius_px.assign(n, 0.0f);
+  assign_fill(out.visible, n, uint8_t{0});
+  assign_fill(out.contribution, n, 0.0f);
+  assign_fill(out.radius_px, n, 0.0f);
 }
 
 /// Tile entries of listed Gaussian g (its cached tiles, or the ellipse test again).
@@ -116,7 +117,7 @@ void fill_entries(RasterWorkspace& w, size_t g) {
 
 /// visible_ids = listed_ids sorted by depth (ties: lower index first).
 void sort_listed(RasterWorkspace& w) {
-  w.visible_ids.assign(w.listed_ids.begin(), w.listed_ids.end());
+  assign_range(w.visible_ids, w.listed_ids.begin(), w.listed_ids.end());
   w.sort_buffers.keys.resize(w.visible_ids.size());
   for (size_t k = 0; k < w.visible_ids.size(); ++k) {
     w.sort_buffers.keys[k] = depth_key(w.proj[static_cast<size_t>(w.visible_ids[k])].depth);
@@ -133,7 +134,7 @@ void project_and_bin(const GaussianMap& map, const RasterConfig& cfg, RasterWork
   w.proj.resize(n);
   w.ellipse.resize(n);
   w.cached_tiles.resize(n);
-  w.bins.entry_offset.assign(n + 1, 0);
+  assign_fill(w.bins.entry_offset, n + 1, int32_t{0});
   for_each_blocked(ex, static_cast<int64_t>(w.active.size()), kGaussianBlock, [&](int64_t i) {
     const auto g = static_cast<size_t>(w.active[static_cast<size_t>(i)]);
     w.bins.entry_offset[g + 1] = project_one(map, cfg, w.view_f, ctx, g, w.proj[g], w.ellipse[g],
@@ -239,7 +240,7 @@ const RenderOutput& Rasterizer::forward(const GaussianMap& map, const RenderView
     w.active.resize(n);
     std::iota(w.active.begin(), w.active.end(), 0);
   } else {
-    w.active.assign(subset.gaussian_ids.begin(), subset.gaussian_ids.end());
+    assign_range(w.active, subset.gaussian_ids.begin(), subset.gaussian_ids.end());
     std::sort(w.active.begin(), w.active.end());
     SPLATMAP_CHECK(w.active.front() >= 0 && static_cast<size_t>(w.active.back()) < n,
                    "Rasterizer::forward: Gaussian id out of range");

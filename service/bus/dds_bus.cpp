@@ -187,6 +187,16 @@ Status DdsBus::Impl::create_writers() {
     if (!w) return w.error();
     *s.writer = *w;
   }
+  // The per-frame topics are keyless: their one instance is registered up front and stays, so
+  // a write finds it instead of creating and freeing it (three heap blocks) on every sample.
+  geometry_msgs_msg_dds__PoseStamped_ pose{};
+  tf2_msgs_msg_dds__TFMessage_ tf{};
+  const std::pair<dds_entity_t, const void*> streams[] = {{pose_writer, &pose}, {tf_writer, &tf}};
+  for (const auto& [writer, sample] : streams) {
+    dds_instance_handle_t handle = 0;
+    const dds_return_t rc = writer == 0 ? 0 : dds_register_instance(writer, &handle, sample);
+    if (rc < 0) return dds_error("dds_register_instance", rc);
+  }
   return std::nullopt;
 }
 

@@ -2,7 +2,9 @@
 
 #include <lcm/lcm-cpp.hpp>
 #include <mutex>
+#include <vector>
 
+#include "core/common/buffers.hpp"
 #include "service/bus/lcm_convert.hpp"
 
 namespace splatmap::bus {
@@ -50,7 +52,15 @@ struct LcmBus::Impl {
   /// Publishes one message on a channel ("" = off); the caller holds `mutex`.
   template <class Message>
   Status publish_locked(const std::string& channel, const Message& msg) {
-    if (lcm.publish(channel, &msg) == 0) return std::nullopt;
+    // Encoded into a buffer kept across calls (lcm::LCM::publish(channel, &msg) allocates one
+    // per message).
+    const int size = msg.getEncodedSize();
+    reserve_geometric(buffer, static_cast<size_t>(size));
+    buffer.resize(static_cast<size_t>(size));
+    if (msg.encode(buffer.data(), 0, size) == size &&
+        lcm.publish(channel, buffer.data(), static_cast<unsigned int>(size)) == 0) {
+      return std::nullopt;
+    }
     return Error{ErrorCode::kIoError,
                  "LCM publish on " + channel + " via '" + config.url + "' failed"};
   }
@@ -58,6 +68,7 @@ struct LcmBus::Impl {
   LcmConfig config;
   lcm::LCM lcm;
   std::mutex mutex;
+  std::vector<uint8_t> buffer;  // encoded message, reused (under mutex)
 };
 
 LcmBus::LcmBus(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}

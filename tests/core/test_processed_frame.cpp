@@ -1,8 +1,10 @@
 // prepare_frame() at the shipped defaults (ProcessingConfig{}: 640x480 in, 320x240 out): depth is
 // averaged per 2x2 block only on one surface and never blended across a depth edge, colour is
-// area-averaged, and a masked sample masks its block.
+// the mean of each block, and a masked sample masks its block.
 
 #include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
 
 #include "core/frame/processed_frame.hpp"
 
@@ -46,6 +48,27 @@ TEST(PrepareFrame, MaskedSampleMasksItsBlockAndInvalidDepthIsZero) {
   EXPECT_EQ(out.weight.at<float>(10, 20), 0.0f);
   EXPECT_EQ(out.weight.at<float>(10, 21), 1.0f);
   EXPECT_EQ(out.depth_m.at<float>(100, 20), 0.0f);
+}
+
+// Colour is the mean of each 2x2 block (cv::INTER_AREA's result, less its 8-bit rounding), and
+// intensity is computed from it, on the frame being prepared (not a previous one in `out`).
+TEST(PrepareFrame, ColourIsTheBlockMeanAndIntensityFollowsIt) {
+  RgbdFrame f = edge_frame();
+  cv::RNG rng(7);
+  rng.fill(f.rgb, cv::RNG::UNIFORM, 0, 256);
+  ProcessedFrame out;
+  prepare_frame(edge_frame(), ProcessingConfig{}, out);  // out's buffers hold another frame
+  prepare_frame(f, ProcessingConfig{}, out);
+  cv::Mat area, area_f, gray;
+  cv::resize(f.rgb, area, cv::Size(320, 240), 0, 0, cv::INTER_AREA);
+  area.convertTo(area_f, CV_32FC3, 1.0 / 255.0);
+  cv::cvtColor(out.rgb, gray, cv::COLOR_RGB2GRAY);
+  EXPECT_LE(cv::norm(out.rgb, area_f, cv::NORM_INF), 0.5 / 255.0 + 1e-6);
+  EXPECT_LE(cv::norm(out.gray, gray, cv::NORM_INF), 1e-6);
+  const cv::Vec3b* p = f.rgb.ptr<cv::Vec3b>(20) + 30;
+  const cv::Vec3b* q = f.rgb.ptr<cv::Vec3b>(21) + 30;
+  EXPECT_NEAR(out.rgb.at<cv::Vec3f>(10, 15)[1],
+              (p[0][1] + p[1][1] + q[0][1] + q[1][1]) / (4 * 255.0f), 1e-6f);
 }
 
 }  // namespace

@@ -26,7 +26,7 @@ set(_expected
 if(EXISTS "${SPLATMAP_DEPLOY_DIR}/config/splatmapd.yaml")
   list(APPEND _expected "${SPLATMAP_CONFIG_DIR}/splatmapd.yaml")
 endif()
-foreach(_name synthetic-demo.yaml tum-replay.yaml robot-camera.yaml robot-lan.xml loopback.xml)
+foreach(_name synthetic-demo.yaml tum-replay.yaml robot-camera.yaml low-power.yaml robot-lan.xml loopback.xml)
   list(APPEND _expected "${CMAKE_INSTALL_FULL_DATADIR}/splatmap/examples/${_name}")
 endforeach()
 add_test(NAME deploy_install

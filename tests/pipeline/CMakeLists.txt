@@ -14,3 +14,10 @@ splatmap_add_test(NAME splatmap_test_defaults LABEL slow
   LIBS splatmap_io nlohmann_json::nlohmann_json)
 target_compile_definitions(splatmap_test_defaults PRIVATE SPLATMAP_CLI="$<TARGET_FILE:splatmap>")
 add_dependencies(splatmap_test_defaults splatmap)
+# Heap allocations per frame (malloc is replaced in this binary; the sanitizers replace it
+# themselves, so it is not built with them).
+if(NOT SPLATMAP_SANITIZE)
+  splatmap_add_test(NAME splatmap_test_allocations LABEL integration
+    SOURCES test_allocations.cpp ${PROJECT_SOURCE_DIR}/tests/support/alloc_hook.cpp
+    LIBS splatmap_core splatmap_drivers splatmap_runtime splatmap_daemon)
+endif()

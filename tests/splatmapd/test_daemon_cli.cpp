@@ -21,7 +21,8 @@ TEST_F(DaemonCli, VersionAndDefaultConfig) {
 }
 
 TEST_F(DaemonCli, ExampleConfigsValidate) {
-  for (const char* name : {"synthetic-demo.yaml", "tum-replay.yaml", "robot-camera.yaml"}) {
+  for (const char* name :
+       {"synthetic-demo.yaml", "tum-replay.yaml", "robot-camera.yaml", "low-power.yaml"}) {
     const std::string path = std::string(SPLATMAP_TEST_SOURCE_DIR "/../deploy/config/") + name;
     EXPECT_EQ(run_daemon({"--check-config", "--config", path}), 0) << name << ": " << log_text();
   }
