@@ -63,13 +63,28 @@ set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SECTION "science")
 set(CPACK_DEBIAN_PACKAGE_MAINTAINER "${CPACK_PACKAGE_CONTACT}")
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "cyclonedds-tools, liblcm-bin")
+# Installed binaries without their debug info (RelWithDebInfo: about 110 MB each, 2 MB stripped).
+set(CPACK_STRIP_FILES ON)
 find_program(SPLATMAP_DPKG_SHLIBDEPS dpkg-shlibdeps)
-if(SPLATMAP_DPKG_SHLIBDEPS)
+if(SPLATMAP_DPKG_SHLIBDEPS AND NOT CMAKE_CROSSCOMPILING)
   set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 else()
-  string(JOIN ", " CPACK_DEBIAN_PACKAGE_DEPENDS
-    libc6 libstdc++6 libddsc0debian liblcm1 libglib2.0-0 libyaml-cpp0.7 libspdlog1.10 libfmt9
-    libsystemd0 libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406 libopencv-calib3d406)
+  # What dpkg-shlibdeps finds for the binaries' NEEDED entries on Debian 12 (amd64), without
+  # versions. A cross build cannot ask dpkg-shlibdeps: the host's dpkg does not know the
+  # sysroot's packages.
+  set(_depends libc6 libstdc++6 libgcc-s1 libddsc0debian liblcm1 libyaml-cpp0.7
+    libspdlog1.10-fmt9 libfmt9 libsystemd0 libopencv-core406 libopencv-imgproc406
+    libopencv-imgcodecs406 libopencv-dnn406 libopencv-objdetect406)
+  if(LIBCAMERA_FOUND)
+    list(APPEND _depends libcamera0.0.3)
+  endif()
+  if(OPENNI2_FOUND)
+    list(APPEND _depends libopenni2-0)
+  endif()
+  string(JOIN ", " CPACK_DEBIAN_PACKAGE_DEPENDS ${_depends})
+endif()
+if(CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
+  set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE arm64)  # else cpack asks the host's dpkg
 endif()
 # Files under /etc are the admin's: dpkg keeps their edits on upgrade (conffiles).
 if(SPLATMAP_CONFIG_DIR MATCHES "^/etc/")

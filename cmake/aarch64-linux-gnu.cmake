@@ -7,6 +7,9 @@ set(CMAKE_SYSTEM_NAME Linux)
 set(CMAKE_SYSTEM_PROCESSOR aarch64)
 set(CMAKE_C_COMPILER aarch64-linux-gnu-gcc)
 set(CMAKE_CXX_COMPILER aarch64-linux-gnu-g++)
+# GCC notes every std::pair<double, double> argument whose AAPCS64 passing changed in GCC 10.1;
+# everything here is built by one compiler.
+set(CMAKE_CXX_FLAGS_INIT "-Wno-psabi")
 if(NOT SPLATMAP_SYSROOT)
   set(SPLATMAP_SYSROOT "$ENV{SPLATMAP_SYSROOT}")
 endif()

@@ -49,6 +49,13 @@ if [ ! -f "$SYSROOT/.splatmap-packages" ] || [ "$(cat "$SYSROOT/.splatmap-packag
   done
   echo "$ARM64_PACKAGES" | $SUDO tee "$SYSROOT/.splatmap-packages" >/dev/null
 fi
+# What the maintainer scripts extract mode skips would have done: libblas3 and liblapack3 install
+# their libraries through update-alternatives (OpenCV links them).
+for lib in blas lapack; do
+  if [ -e "$SYSROOT/usr/lib/aarch64-linux-gnu/$lib/lib$lib.so.3" ]; then
+    $SUDO ln -sfn "$lib/lib$lib.so.3" "$SYSROOT/usr/lib/aarch64-linux-gnu/lib$lib.so.3"
+  fi
+done
 
 # Executables the tests start themselves run through binfmt_misc.
 if [ ! -e /proc/sys/fs/binfmt_misc/register ]; then
@@ -69,5 +76,12 @@ ninja -C "$BUILD"
 built=$(date +%s)
 echo "cross-aarch64: built in $((built - start)) s"
 (cd "$BUILD" && cpack -G DEB)
-ctest --test-dir "$BUILD" -LE slow -j2 --output-on-failure "$@"
+# Under qemu-user, not on arm64 hardware (measured, README "Embedded fit"):
+#  - Openni2Source.MissingRecording...: OpenNI2 changes into its driver folder and loads the
+#    drivers by relative name; the emulated loader does not find them there, so OpenNI2 fails to
+#    initialise before the test's missing-file case is reached.
+#  - ReplayCli.InterruptStops...: SIGINT comes 2 s after the start, and the emulated CLI is still
+#    loading its libraries then (killed, exit 130, before its handler is installed).
+QEMU_EXCLUDE='Openni2Source.MissingRecordingIsGoneAndNamesThePath|ReplayCli.InterruptStopsTheReplayAndKeepsTheOutputs'
+ctest --test-dir "$BUILD" -LE slow -E "$QEMU_EXCLUDE" -j2 --output-on-failure "$@"
 echo "cross-aarch64: tests in $(($(date +%s) - built)) s, $(($(date +%s) - start)) s in all"
