@@ -41,10 +41,11 @@ struct ProcessedFrame {
   ProcessedFrame clone() const;
 };
 
-/// Downscales (colour: the mean of each source block; depth: per block, the mean of the valid samples when they lie
-/// on one surface, else the nearest one, so depth is never blended across edges; weight 0 where
-/// any sample of the block is masked) and converts `frame` into `out`, reusing out's buffers when
-/// sizes match. `frame` must pass validate_frame().
+/// Downscales (colour: the mean of each source block; depth: per block, the mean of the valid
+/// samples when they lie on one surface, else the nearest one, so depth is never blended across
+/// edges; weight 0 where any sample of the block is masked) and converts `frame` into `out`,
+/// reusing out's buffers when sizes match, so a frame of the same size allocates nothing.
+/// `frame` must pass validate_frame().
 void prepare_frame(const RgbdFrame& frame, const ProcessingConfig& config, ProcessedFrame& out);
 
 /// Converts back to an RgbdFrame (8-bit colour; mask = weight < 0.5), e.g. for depth seeding.
