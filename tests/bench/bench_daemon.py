@@ -81,6 +81,23 @@ def log_time(line):
     return datetime.datetime.strptime(m.group(1), "%Y-%m-%d %H:%M:%S.%f") if m else None
 
 
+def open_work_dir(out, name):
+    """The benchmark's work dir: `out` (created) or a fresh temp dir; returns (dir, is_temp)."""
+    if out is None:
+        return Path(tempfile.mkdtemp(prefix=f"splatmap_{name}_")), True
+    work = out.resolve()
+    work.mkdir(parents=True, exist_ok=True)
+    return work, False
+
+
+def close_work_dir(work, temp, keep):
+    """Removes a temp work dir unless `keep` (then says where it is); an --out dir stays."""
+    if temp and keep:
+        print(f"# kept {work}")
+    elif temp:
+        shutil.rmtree(work)
+
+
 def cpu_children():
     r = resource.getrusage(resource.RUSAGE_CHILDREN)
     return r.ru_utime + r.ru_stime
@@ -184,12 +201,7 @@ def main():
     p.add_argument("--timeout", type=float, default=900, help="seconds per process")
     a = p.parse_args()
     a.build = a.build.resolve()
-    temp = a.out is None
-    if temp:
-        work = Path(tempfile.mkdtemp(prefix="splatmap_bench_daemon_"))
-    else:
-        work = a.out.resolve()
-        work.mkdir(parents=True, exist_ok=True)
+    work, temp = open_work_dir(a.out, "bench_daemon")
     config = work / "splatmapd.yaml"
     config.write_text(daemon_yaml(a.frames, 1 + os.getpid() % 200, work))
     load0 = os.getloadavg()
@@ -204,10 +216,7 @@ def main():
           f"CPUs, load average {load0[0]:.2f} before, {load1[0]:.2f} after")
     summary = report(rows, config)
     (work / "bench_daemon.json").write_text(json.dumps(dict(rows=rows, summary=summary), indent=2))
-    if temp and a.keep:
-        print(f"# kept {work}")
-    elif temp:
-        shutil.rmtree(work)
+    close_work_dir(work, temp, a.keep)
 
 
 if __name__ == "__main__":

@@ -28,8 +28,9 @@ import os
 import shutil
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
+
+from bench_daemon import close_work_dir, open_work_dir  # same directory
 
 ROOT = Path(__file__).resolve().parents[2]
 PROFILE = ROOT / "deploy" / "config" / "low-power.yaml"
@@ -92,9 +93,7 @@ def main():
         sys.exit(f"no TUM slice at {tum} (--data)")
     if shutil.which("taskset") is None:
         sys.exit("taskset missing (util-linux)")
-    temp = a.out is None
-    work = Path(tempfile.mkdtemp(prefix="splatmap_bench_low_power_")) if temp else a.out.resolve()
-    work.mkdir(parents=True, exist_ok=True)
+    work, temp = open_work_dir(a.out, "bench_low_power")
     flat = work / "low-power-pipeline.yaml"
     flat.write_text(pipeline_block(PROFILE))
     load0 = os.getloadavg()
@@ -120,10 +119,7 @@ def main():
           f"{100 * one['tracked_fraction']:.1f} %, {one['ate_cm']:.2f} cm: "
           f"{'PASS' if ok else 'FAIL'}")
     (work / "bench_low_power.json").write_text(json.dumps(rows, indent=2))
-    if temp and a.keep:
-        print(f"# kept {work}")
-    elif temp:
-        shutil.rmtree(work)
+    close_work_dir(work, temp, a.keep)
 
 
 if __name__ == "__main__":

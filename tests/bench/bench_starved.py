@@ -32,15 +32,14 @@ import argparse
 import json
 import os
 import re
-import shutil
 import struct
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
-from bench_daemon import cpu_children, daemon_yaml, log_time  # same directory
+from bench_daemon import (close_work_dir, cpu_children, daemon_yaml, log_time,  # same directory
+                          open_work_dir)
 
 ROOT = Path(__file__).resolve().parents[2]
 TARGET_FRACTION = 0.95
@@ -149,9 +148,7 @@ def main():
     p.add_argument("--timeout", type=float, default=900, help="seconds per process")
     a = p.parse_args()
     a.build = a.build.resolve()
-    temp = a.out is None
-    work = Path(tempfile.mkdtemp(prefix="splatmap_bench_starved_")) if temp else a.out.resolve()
-    work.mkdir(parents=True, exist_ok=True)
+    work, temp = open_work_dir(a.out, "bench_starved")
     gt = ground_truth(a, work)
     load0 = os.getloadavg()
     rows = []
@@ -180,10 +177,7 @@ def main():
         ("PASS" if one["tracked_fraction"] >= TARGET_FRACTION else "FAIL")
     print(f"target: {TARGET}: {verdict}")
     (work / "bench_starved.json").write_text(json.dumps(dict(rows=rows, verdict=verdict), indent=2))
-    if temp and a.keep:
-        print(f"# kept {work}")
-    elif temp:
-        shutil.rmtree(work)
+    close_work_dir(work, temp, a.keep)
 
 
 if __name__ == "__main__":
