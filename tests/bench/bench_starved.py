@@ -48,7 +48,8 @@ TARGET = ("daemon demo with one competing busy process: >= 95 % of the frames it
 SEGMENT = re.compile(r"map segment \d+ starts at frame")
 LCM_SYNC = 0xEDA1DA01
 # splatmap_lcm::status_t (idl/lcm/status_t.lcm) after the 8-byte fingerprint, up to the strings
-STATUS_T = struct.Struct(">qdqb4d2i2dd2qd7q8q")  # ... rss_mib, 7 memory-cap fields, 8 counters
+# ... rss_mib, 7 memory-cap fields, 2 + 4 masking fields, 8 counters
+STATUS_T = struct.Struct(">qdqb4d2i2dd2qd7q2d4q8q")
 
 
 def run(cmd, log_path, timeout, env=None):
@@ -76,7 +77,7 @@ def last_status(lcmlog):
             "publish_dropped errors".split()
     cap = "map_cap compactions throttled map_bytes_copies map_bytes_optimizer " \
           "map_bytes_rasterizers map_bytes_keyframes".split()
-    return dict(zip(names, f[-8:]), **dict(zip(cap, f[-15:-8])), frame_index=f[2], state=f[3])
+    return dict(zip(names, f[-8:]), **dict(zip(cap, f[-21:-14])), frame_index=f[2], state=f[3])
 
 
 def ground_truth(a, work):
