@@ -7,7 +7,8 @@
 # arm64 -dev package would be co-installed with the host's and has to match its version).
 # The arm64 executables run through qemu-user: the ctest emulator, and binfmt_misc
 # (qemu-user-binfmt) for executables tests start themselves (splatmapd, splatmap), with
-# QEMU_LD_PREFIX pointing at the sysroot. Then `cpack -G DEB` makes the arm64 package.
+# the sysroot as qemu's library prefix (QEMU_LD_PREFIX, and /etc/qemu-binfmt/aarch64 for
+# executables started by hand). Then `cpack -G DEB` makes the arm64 package.
 # Env: SPLATMAP_SYSROOT (default /var/cache/splatmap/sysroot-arm64), CROSS_BUILD (default
 # build-aarch64).
 set -euo pipefail
@@ -64,6 +65,10 @@ fi
 if [ ! -e /proc/sys/fs/binfmt_misc/qemu-aarch64 ]; then
   $SUDO update-binfmts --enable qemu-aarch64 || $SUDO update-binfmts --import qemu-aarch64
 fi
+# qemu-aarch64 takes /etc/qemu-binfmt/aarch64 as its library prefix when QEMU_LD_PREFIX is unset,
+# so the arm64 executables also run when started by hand (build-aarch64/service/splatmap ...).
+$SUDO mkdir -p /etc/qemu-binfmt
+$SUDO ln -sfn "$SYSROOT" /etc/qemu-binfmt/aarch64
 export QEMU_LD_PREFIX="$SYSROOT"
 
 PYTHON="${SPLATMAP_PYTHON:-$ROOT/.venv/bin/python3}"
