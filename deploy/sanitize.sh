@@ -5,6 +5,9 @@
 #                                the publisher, the daemon and its five threads, the DDS mask
 #                                reader's listener)
 #   deploy/sanitize.sh address   ASan + UBSan: every unit and integration test
+#   deploy/sanitize.sh unit      ASan + UBSan: the unit-labelled tests, built in deploy/fuzz.sh's
+#                                tree ($FUZZ_BUILD, default build-fuzz), whose libraries are
+#                                already instrumented: what CI runs (deploy/run-tests.sh)
 # Builds in $SANITIZE_BUILD (default build-tsan / build-asan), then runs ctest there (not the
 # slow label) with the sanitizer set to fail the test on its first report. Extra arguments go
 # to ctest (e.g. -R ThreadPool). Exit status non-zero if a test fails or a sanitizer reports.
@@ -24,14 +27,25 @@ case "$KIND" in
     SAN="address;undefined"
     TARGETS=(all)
     ;;
+  unit)
+    BUILD="${SANITIZE_BUILD:-${FUZZ_BUILD:-$ROOT/build-fuzz}}"
+    SAN="address;undefined"
+    TARGETS=(test_core test_eval test_map test_raster test_raster_reference test_drivers
+      test_synthetic splatmap_test_camera splatmap_test_config splatmap_test_tracking
+      splatmap_test_mapping splatmap_test_compaction splatmap_test_masking splatmap_test_daemon)
+    ;;
   *)
-    echo "usage: deploy/sanitize.sh thread|address [CTEST ARGS...]" >&2
+    echo "usage: deploy/sanitize.sh thread|address|unit [CTEST ARGS...]" >&2
     exit 2
     ;;
 esac
 command -v clang++-14 >/dev/null || { echo "sanitize.sh: clang++-14 missing (deploy/install-deps.sh)"; exit 1; }
 PYTHON="${SPLATMAP_PYTHON:-$ROOT/.venv/bin/python3}"
-if [ ! -f "$BUILD/build.ninja" ]; then
+if [ "$KIND" = unit ]; then
+  # The fuzz tree (SPLATMAP_FUZZ adds ASan + UBSan to everything) with its tests switched on.
+  CC=clang-14 CXX=clang++-14 cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DSPLATMAP_FUZZ=ON -DSPLATMAP_BUILD_TESTS=ON "-DSPLATMAP_PYTHON=$PYTHON" >/dev/null
+elif [ ! -f "$BUILD/build.ninja" ]; then
   CC=clang-14 CXX=clang++-14 cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DSPLATMAP_BUILD_TESTS=ON "-DSPLATMAP_SANITIZE=$SAN" "-DSPLATMAP_PYTHON=$PYTHON" >/dev/null
 fi
@@ -43,4 +57,9 @@ export UBSAN_OPTIONS="halt_on_error=1 print_stacktrace=1 exitcode=66 ${UBSAN_OPT
 ninja -C "$BUILD" "${TARGETS[@]}"
 # HeapRelease measures glibc's RSS, which the sanitizers' allocators replace; NOT_BUILT: the
 # executables a thread build leaves out.
-ctest --test-dir "$BUILD" -LE slow -E 'NOT_BUILT|HeapRelease' -j2 --output-on-failure "$@"
+if [ "$KIND" = unit ]; then
+  # deploy_*: install checks (shell scripts, nothing instrumented).
+  ctest --test-dir "$BUILD" -L unit -E 'NOT_BUILT|HeapRelease|^deploy_' -j2 --output-on-failure "$@"
+else
+  ctest --test-dir "$BUILD" -LE slow -E 'NOT_BUILT|HeapRelease' -j2 --output-on-failure "$@"
+fi

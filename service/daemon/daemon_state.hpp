@@ -120,6 +120,15 @@ inline constexpr double kHeapReleasePeriodS = 5.0;
 /// pages of the map copies, keyframes and messages it freed (measured in a soak: 264 MB held
 /// for 113 MB in use, 13 arenas).
 void release_free_heap();
+/// Blocks of this size and more are mappings of their own (configure_heap).
+inline constexpr int kMmapThresholdBytes = 128 * 1024;
+/// Fixes the allocator's mmap threshold at kMmapThresholdBytes (glibc M_MMAP_THRESHOLD; a no-op
+/// elsewhere), so a freed large block (map copies, keyframe images, raster buffers, messages)
+/// leaves the resident set at once. glibc's default threshold starts there but rises with each
+/// large block freed, up to 32 MiB, and then such blocks come from the threads' arenas, which
+/// keep their pages: measured at the 100k cap, peak RSS 414 MiB for 191 MiB in use (279 MiB
+/// with the threshold fixed). Call before any thread starts.
+void configure_heap();
 
 /// A period in seconds as milliseconds (config values are validated to be 10 ms .. a day).
 inline std::chrono::milliseconds period_ms(double s) {

@@ -77,6 +77,12 @@ void release_free_heap() {
 #endif
 }
 
+void configure_heap() {
+#if defined(__GLIBC__)
+  mallopt(M_MMAP_THRESHOLD, kMmapThresholdBytes);
+#endif
+}
+
 bus::StatusMessage make_status(Daemon::State& s) {
   bus::StatusMessage m;
   const auto now = DaemonClock::now();

@@ -15,6 +15,7 @@
 
 #include "service/config/daemon_config_file.hpp"
 #include "service/daemon/daemon.hpp"
+#include "service/daemon/daemon_state.hpp"
 
 namespace {
 
@@ -95,6 +96,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   set_up_logging(config->logging);
+  splatmap::configure_heap();
   splatmap::block_daemon_signals();  // before any thread starts
   splatmap::Daemon daemon(*config, {flags.config_path, flags.resume, flags.log_level});
   return daemon.run();
