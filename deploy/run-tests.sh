@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # README command 2: install dependencies, build everything with warnings as errors, run every test
 # (labels unit, integration, bus, slow), then every fuzz harness for FUZZ_SECONDS (15) each on
-# its corpus (deploy/fuzz.sh, clang build in $BUILD-fuzz; FUZZ_SECONDS=0 skips it). Exit status
-# is non-zero on any failure.
+# its corpus (deploy/fuzz.sh, clang build in $BUILD-fuzz; FUZZ_SECONDS=0 skips it), then the
+# unit tests under ASan + UBSan in that tree, less the slowest there (deploy/sanitize.sh unit,
+# SANITIZE_QUICK=1; SANITIZE_UNIT=0 skips it). Exit status is non-zero on any failure.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUILD="${BUILD:-$ROOT/build}"
@@ -14,4 +15,7 @@ cmake --build "$BUILD"
 ctest --test-dir "$BUILD" --output-on-failure -j "$(nproc)" "$@"
 if [ "${FUZZ_SECONDS:-15}" != "0" ]; then
   FUZZ_BUILD="$BUILD-fuzz" "$ROOT/deploy/fuzz.sh" "${FUZZ_SECONDS:-15}"
+fi
+if [ "${SANITIZE_UNIT:-1}" != "0" ]; then
+  FUZZ_BUILD="$BUILD-fuzz" SANITIZE_QUICK=1 "$ROOT/deploy/sanitize.sh" unit
 fi

@@ -59,7 +59,18 @@ ninja -C "$BUILD" "${TARGETS[@]}"
 # executables a thread build leaves out.
 if [ "$KIND" = unit ]; then
   # deploy_*: install checks (shell scripts, nothing instrumented).
-  ctest --test-dir "$BUILD" -L unit -E 'NOT_BUILT|HeapRelease|^deploy_' -j2 --output-on-failure "$@"
+  # SANITIZE_QUICK=1 (CI): also leaves out the tests that take over 15 s each under ASan here
+  # (reference-renderer comparisons, the synthetic scene's ray caster, one tracker test: 16-203
+  # s each, about 950 s of the run); their code paths are run by the remaining tests.
+  EXCLUDE='NOT_BUILT|HeapRelease|^deploy_'
+  if [ "${SANITIZE_QUICK:-0}" = 1 ]; then
+    EXCLUDE+='|RasterForward\.MatchesReference|FineTracker\.RecoversPerturbedPoseOnConsistentMap'
+    EXCLUDE+='|RasterGradients\.RandomScenesDefaultConfigTwoThreads|SyntheticMovingObject\.MaskMarks'
+    EXCLUDE+='|SyntheticGeometry\.(PersonAppears|DepthMatchesReference|GroundTruthPosesReproject)'
+    EXCLUDE+='|SyntheticNoise\.IsDeterministic|SyntheticSource\.SameConfigGivesIdenticalBytes'
+    EXCLUDE+='|MaskingStages\.Backtracking'
+  fi
+  ctest --test-dir "$BUILD" -L unit -E "$EXCLUDE" -j2 --output-on-failure "$@"
 else
   ctest --test-dir "$BUILD" -LE slow -E 'NOT_BUILT|HeapRelease' -j2 --output-on-failure "$@"
 fi
