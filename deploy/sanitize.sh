@@ -59,16 +59,20 @@ ninja -C "$BUILD" "${TARGETS[@]}"
 # executables a thread build leaves out.
 if [ "$KIND" = unit ]; then
   # deploy_*: install checks (shell scripts, nothing instrumented).
-  # SANITIZE_QUICK=1 (CI): also leaves out the tests that take over 15 s each under ASan here
-  # (reference-renderer comparisons, the synthetic scene's ray caster, one tracker test: 16-203
-  # s each, about 950 s of the run); their code paths are run by the remaining tests.
+  # SANITIZE_QUICK=1 (CI): also leaves out 28 tests that take over 20 s each under ASan here
+  # (reference-renderer comparisons, the synthetic scene's ray caster, fine-tracker convergence,
+  # whole mapping runs: 21-295 s each, over 1,500 s of test time, more than all the others
+  # together); the code they run is also run by the remaining tests, with smaller inputs.
   EXCLUDE='NOT_BUILT|HeapRelease|^deploy_'
   if [ "${SANITIZE_QUICK:-0}" = 1 ]; then
-    EXCLUDE+='|RasterForward\.MatchesReference|FineTracker\.RecoversPerturbedPoseOnConsistentMap'
-    EXCLUDE+='|RasterGradients\.RandomScenesDefaultConfigTwoThreads|SyntheticMovingObject\.MaskMarks'
+    EXCLUDE+='|RasterForward\.MatchesReference'
+    EXCLUDE+='|RasterGradients\.(RandomScenesDefaultConfigTwoThreads|RandomScenesSmallAlphaMin|EarlyTermination)$'
+    EXCLUDE+='|FineTracker\.(RecoversPerturbedPose|ImprovesPoseOnNovelView|ExcludesFloaters|PixelStride|IterationCounts|Deterministic)'
+    EXCLUDE+='|SyntheticMovingObject\.MaskMarks|SyntheticNoise\.IsDeterministic|SyntheticSource\.SameConfig'
     EXCLUDE+='|SyntheticGeometry\.(PersonAppears|DepthMatchesReference|GroundTruthPosesReproject)'
-    EXCLUDE+='|SyntheticNoise\.IsDeterministic|SyntheticSource\.SameConfigGivesIdenticalBytes'
-    EXCLUDE+='|MaskingStages\.Backtracking'
+    EXCLUDE+='|MaskingStages\.(Backtracking|MaskedPersonStaysOut|TheMappingLossTakesMMap)'
+    EXCLUDE+='|SeedFidelity\.OptimisedMapKeepsItsDepth|MapEdit\.AdamStateOfUntouched'
+    EXCLUDE+='|Compaction\.(AFittedMapRenders|EveryMethodReachesItsTarget)|MapperBudget\.TheCapHolds'
   fi
   ctest --test-dir "$BUILD" -L unit -E "$EXCLUDE" -j2 --output-on-failure "$@"
 else
