@@ -61,8 +61,8 @@ if [ "$KIND" = unit ]; then
   # deploy_*: install checks (shell scripts, nothing instrumented).
   # SANITIZE_QUICK=1 (CI): also leaves out 28 tests that take over 20 s each under ASan here
   # (reference-renderer comparisons, the synthetic scene's ray caster, fine-tracker convergence,
-  # whole mapping runs: 21-295 s each, over 1,500 s of test time, more than all the others
-  # together); the code they run is also run by the remaining tests, with smaller inputs.
+  # whole mapping runs: 21-295 s each, more test time than all the others together); the code
+  # they run is also run by the remaining tests, with smaller inputs.
   EXCLUDE='NOT_BUILT|HeapRelease|^deploy_'
   if [ "${SANITIZE_QUICK:-0}" = 1 ]; then
     EXCLUDE+='|RasterForward\.MatchesReference'

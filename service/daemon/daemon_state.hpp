@@ -91,6 +91,7 @@ struct Daemon::State {
   DaemonClock::time_point status_time = started;
   int64_t published_version = 0;
   int64_t snapshot_version = 0;
+  int64_t snapshot_frame = -1;  // frame_index of the last snapshot
   DaemonClock::time_point next_status;
   DaemonClock::time_point next_map;
   DaemonClock::time_point next_snapshot;
@@ -103,8 +104,8 @@ bus::StatusMessage make_status(Daemon::State& s);
 void publish_status(Daemon::State& s);
 /// Publishes the current map if it changed since the last publication.
 void publish_map(Daemon::State& s);
-/// Writes a snapshot if the map changed since the last one (or `force`), unless there is no map
-/// or it is empty. Returns false if a write failed (logged and counted).
+/// Writes a snapshot if the map or the trajectory changed since the last one (or `force`), unless
+/// there is no map or it is empty. Returns false if a write failed (logged and counted).
 bool write_snapshot(Daemon::State& s, bool force);
 /// Re-reads the config file (SIGHUP) and applies what can change while running.
 void reload_config(Daemon::State& s);

@@ -186,12 +186,11 @@ void publish_map(Daemon::State& s) {
 bool write_snapshot(Daemon::State& s, bool force) {
   int64_t version = 0;
   const std::shared_ptr<const GaussianMap> map = current_map(s, version);
-  if (!map || map->empty() || (!force && version == s.snapshot_version)) return true;
+  if (!map || map->empty()) return true;
   SnapshotManifest manifest;
   Trajectory trajectory;
   {
     const std::lock_guard<std::mutex> lock(s.mutex);
-    trajectory = s.trajectory;
     if (s.last) {
       manifest.frame_index = s.last->index;
       manifest.t_s = s.last->t_s;
@@ -202,6 +201,12 @@ bool write_snapshot(Daemon::State& s, bool force) {
       manifest.last_T_w_c = s.resume_from->manifest.last_T_w_c;
     }
     manifest.source = s.source_name;
+    // Tracking goes on while mapping waits (a starved CPU, a busy mapper): new poses are worth
+    // a snapshot on their own, so a kill loses at most one period of them.
+    if (!force && version == s.snapshot_version && manifest.frame_index == s.snapshot_frame) {
+      return true;
+    }
+    trajectory = s.trajectory;
   }
   manifest.map_version = version;
   manifest.map_size = static_cast<int64_t>(map->size());
@@ -212,6 +217,7 @@ bool write_snapshot(Daemon::State& s, bool force) {
     return false;
   }
   s.snapshot_version = version;
+  s.snapshot_frame = manifest.frame_index;
   spdlog::info("snapshot {} ({} Gaussians, {} poses)", written->string(), map->size(),
                trajectory.size());
   return true;

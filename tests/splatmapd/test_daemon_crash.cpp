@@ -116,12 +116,14 @@ TEST_F(DaemonCrash, ThirtyKillsEachResumeFromACompleteSnapshot) {
     check_latest(latest, manifest);
     const int64_t index = manifest["frame_index"].get<int64_t>();
     EXPECT_GE(index, last_index) << "the snapshot went backwards";
-    // Nothing older than a snapshot period is lost (plus the time to write one, and start-up
-    // when the run was killed before its first snapshot).
-    const double age_s = kill_s - mtime_s(latest / "manifest.json");
-    const double startup_s = std::max(0.0, kPeriodS - (kill_s - ready_s));
-    EXPECT_LT(age_s, kPeriodS + startup_s + 1.5)
-        << "snapshot " << latest << " is " << age_s << " s old at the kill";
+    // The run loses at most a snapshot period of its work (plus the time to write one): the
+    // time it ran since the snapshot was written, or since it was ready when the snapshot is
+    // the previous run's (the time between runs is not the daemon's: the camera goes on from
+    // the snapshot's frame, below). Snapshots are written whenever poses were added, whether
+    // or not mapping changed the map (a starved mapper must not stop them).
+    const double since_s = kill_s - std::max(ready_s, mtime_s(latest / "manifest.json"));
+    EXPECT_LT(since_s, kPeriodS + 1.5) << "snapshot " << latest << ": the run worked " << since_s
+                                       << " s after it (or after ready) until the kill";
     const Listing l = list_state(state_dir() / "snapshots");
     EXPECT_LE(l.complete, kKeep + 1) << "snapshots accumulate";
     EXPECT_LE(l.interrupted, 1) << "interrupted writes accumulate (not cleaned at start)";

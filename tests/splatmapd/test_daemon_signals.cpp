@@ -190,6 +190,37 @@ TEST_F(DaemonSignals, KilledMidRunLeavesALoadableLatestSnapshot) {
   EXPECT_NE(log_text().find("resuming from"), std::string::npos) << log_text();
 }
 
+// Tracking goes on while the map stays the same (here: no keyframe after the first, as when
+// mapping is starved): snapshots still follow the poses, so a kill loses at most one period.
+TEST_F(DaemonSignals, NewPosesAreSnapshottedWhileTheMapStaysTheSame) {
+  Settings s = base_settings();
+  s["source.synthetic.num_frames"] = "600";
+  s["source.pacing.real_time"] = "true";
+  s["snapshots.period_s"] = "0.2";
+  s["snapshots.keep"] = "2";
+  s["pipeline.keyframes.max_translation_m"] = "100.0";
+  s["pipeline.keyframes.max_rotation_deg"] = "180.0";
+  s["pipeline.keyframes.min_overlap"] = "0.0";
+  s["pipeline.keyframes.urgent_overlap"] = "0.0";
+  s["pipeline.keyframes.max_interval"] = "100000";
+  auto daemon = start_daemon({"--config", write_config(s).string()});
+  ASSERT_TRUE(eventually([&] { return log_text().find("snap-000004") != std::string::npos; }, 60s))
+      << log_text();
+  daemon->signal(SIGKILL);
+  ASSERT_TRUE(daemon->wait_for(10s));
+  // The two kept snapshots: the same map, more poses in the newer.
+  std::vector<nlohmann::json> kept;
+  for (const auto& e : std::filesystem::directory_iterator(state_dir() / "snapshots")) {
+    if (e.path().filename().string().starts_with("snap-")) {
+      kept.push_back(nlohmann::json::parse(read_text(e.path() / "manifest.json")));
+    }
+  }
+  ASSERT_EQ(kept.size(), 2u);
+  if (kept[0]["sequence"] > kept[1]["sequence"]) std::swap(kept[0], kept[1]);
+  EXPECT_EQ(kept[0]["map_version"], kept[1]["map_version"]) << "a keyframe after the first";
+  EXPECT_LT(kept[0]["frame_index"].get<int64_t>(), kept[1]["frame_index"].get<int64_t>());
+}
+
 // on_source_end loop: the source is replayed (with a fresh map per pass) until SIGTERM; map
 // versions keep increasing across passes.
 TEST_F(DaemonSignals, LoopReplaysTheSourceUntilStopped) {
