@@ -59,18 +59,16 @@ ninja -C "$BUILD" "${TARGETS[@]}"
 # executables a thread build leaves out.
 if [ "$KIND" = unit ]; then
   # deploy_*: install checks (shell scripts, nothing instrumented).
-  # SANITIZE_QUICK=1 (CI): also leaves out 28 tests that take over 20 s each under ASan here
-  # (reference-renderer comparisons, the synthetic scene's ray caster, fine-tracker convergence,
-  # whole mapping runs: 21-295 s each, more test time than all the others together); the code
-  # they run is also run by the remaining tests, with smaller inputs.
+  # SANITIZE_QUICK=1 (CI): also leaves out the 19 tests that take 20 s or more each under ASan
+  # on this 2-core machine (reference-renderer comparisons of whole rooms, fine-tracker
+  # convergence, whole mapping runs: 20-295 s each, together three times the test time of the
+  # other 321); the code they run is also run by the remaining tests, with smaller inputs.
   EXCLUDE='NOT_BUILT|HeapRelease|^deploy_'
   if [ "${SANITIZE_QUICK:-0}" = 1 ]; then
-    EXCLUDE+='|RasterForward\.MatchesReference'
+    EXCLUDE+='|RasterForward\.MatchesReferenceOnRoomScene|SyntheticMovingObject\.MaskMarks'
     EXCLUDE+='|RasterGradients\.(RandomScenesDefaultConfigTwoThreads|RandomScenesSmallAlphaMin|EarlyTermination)$'
     EXCLUDE+='|FineTracker\.(RecoversPerturbedPose|ImprovesPoseOnNovelView|ExcludesFloaters|PixelStride|IterationCounts|Deterministic)'
-    EXCLUDE+='|SyntheticMovingObject\.MaskMarks|SyntheticNoise\.IsDeterministic|SyntheticSource\.SameConfig'
-    EXCLUDE+='|SyntheticGeometry\.(PersonAppears|DepthMatchesReference|GroundTruthPosesReproject)'
-    EXCLUDE+='|MaskingStages\.(Backtracking|MaskedPersonStaysOut|TheMappingLossTakesMMap)'
+    EXCLUDE+='|MaskingStages\.(MaskedPersonStaysOut|TheMappingLossTakesMMap)'
     EXCLUDE+='|SeedFidelity\.OptimisedMapKeepsItsDepth|MapEdit\.AdamStateOfUntouched'
     EXCLUDE+='|Compaction\.(AFittedMapRenders|EveryMethodReachesItsTarget)|MapperBudget\.TheCapHolds'
   fi
