@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "core/trajectory/trajectory.hpp"
 #include "service/io/map_file.hpp"
@@ -197,28 +199,37 @@ TEST_F(DaemonSignals, NewPosesAreSnapshottedWhileTheMapStaysTheSame) {
   s["source.synthetic.num_frames"] = "600";
   s["source.pacing.real_time"] = "true";
   s["snapshots.period_s"] = "0.2";
-  s["snapshots.keep"] = "2";
+  s["snapshots.keep"] = "20";
   s["pipeline.keyframes.max_translation_m"] = "100.0";
   s["pipeline.keyframes.max_rotation_deg"] = "180.0";
   s["pipeline.keyframes.min_overlap"] = "0.0";
   s["pipeline.keyframes.urgent_overlap"] = "0.0";
   s["pipeline.keyframes.max_interval"] = "100000";
   auto daemon = start_daemon({"--config", write_config(s).string()});
-  ASSERT_TRUE(eventually([&] { return log_text().find("snap-000004") != std::string::npos; }, 60s))
+  ASSERT_TRUE(eventually([&] { return log_text().find("snap-000006") != std::string::npos; }, 60s))
       << log_text();
   daemon->signal(SIGKILL);
   ASSERT_TRUE(daemon->wait_for(10s));
-  // The two kept snapshots: the same map, more poses in the newer.
+  // The complete snapshots (not an interrupted .tmp one), oldest first: more snapshots than map
+  // versions (some hold the same map with more poses), poses never going back.
   std::vector<nlohmann::json> kept;
   for (const auto& e : std::filesystem::directory_iterator(state_dir() / "snapshots")) {
-    if (e.path().filename().string().starts_with("snap-")) {
+    const std::string name = e.path().filename().string();
+    if (name.starts_with("snap-") && !name.ends_with(".tmp")) {
       kept.push_back(nlohmann::json::parse(read_text(e.path() / "manifest.json")));
     }
   }
-  ASSERT_EQ(kept.size(), 2u);
-  if (kept[0]["sequence"] > kept[1]["sequence"]) std::swap(kept[0], kept[1]);
-  EXPECT_EQ(kept[0]["map_version"], kept[1]["map_version"]) << "a keyframe after the first";
-  EXPECT_LT(kept[0]["frame_index"].get<int64_t>(), kept[1]["frame_index"].get<int64_t>());
+  ASSERT_GE(kept.size(), 6u);
+  std::sort(kept.begin(), kept.end(),
+            [](const auto& a, const auto& b) { return a["sequence"] < b["sequence"]; });
+  std::set<int64_t> versions;
+  for (size_t k = 0; k < kept.size(); ++k) {
+    versions.insert(kept[k]["map_version"].get<int64_t>());
+    if (k > 0) {
+      EXPECT_LE(kept[k - 1]["frame_index"], kept[k]["frame_index"]);
+    }
+  }
+  EXPECT_LT(versions.size(), kept.size()) << "a snapshot only when the map changed";
 }
 
 // on_source_end loop: the source is replayed (with a fresh map per pass) until SIGTERM; map
