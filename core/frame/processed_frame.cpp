@@ -23,6 +23,7 @@ ProcessedFrame ProcessedFrame::clone() const {
   out.depth_m = depth_m.clone();
   out.weight = weight.clone();
   out.reference_mask = reference_mask.clone();
+  out.no_data = no_data.clone();
   return out;
 }
 
@@ -129,6 +130,26 @@ void prepare_frame(const RgbdFrame& frame, const ProcessingConfig& config, Proce
     }
   }
   cv::cvtColor(out.rgb, out.gray, cv::COLOR_RGB2GRAY);
+  if (frame.no_data.empty()) {
+    out.no_data.release();
+  } else if (w == frame.width() && h == frame.height()) {
+    frame.no_data.copyTo(out.no_data);
+  } else {
+    out.no_data.create(h, w, CV_8UC1);
+    for (int y = 0; y < h; ++y) {
+      const int y0 = y * frame.height() / h;
+      const int y1 = std::max(y0 + 1, (y + 1) * frame.height() / h);
+      for (int x = 0; x < w; ++x) {
+        const int x0 = x * frame.width() / w;
+        const int x1 = std::max(x0 + 1, (x + 1) * frame.width() / w);
+        uint8_t any = 0;
+        for (int yy = y0; yy < y1; ++yy) {
+          for (int xx = x0; xx < x1; ++xx) any |= frame.no_data.at<uint8_t>(yy, xx);
+        }
+        out.no_data.at<uint8_t>(y, x) = any != 0 ? 255 : 0;
+      }
+    }
+  }
 }
 
 RgbdFrame to_rgbd_frame(const ProcessedFrame& frame) {

@@ -33,6 +33,9 @@ struct ProcessedFrame {
                            ///< masking.semantic and the dilation, dynamic_masks.hpp)
   cv::Mat reference_mask;  ///< [H, W] CV_32FC1 ground-truth static mask, when the source has
                            ///< masks and the prior is not them (mask IoU); else empty
+  cv::Mat no_data;         ///< [H, W] CV_8UC1 255 where a block had a no-data source pixel
+                           ///< (RgbdFrame::no_data; SlamPipeline zeroes weight there); empty =
+                           ///< every pixel sensed
   std::optional<SE3> T_w_c_gt;
 
   int width() const { return rgb.cols; }

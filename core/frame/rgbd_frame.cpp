@@ -26,6 +26,10 @@ Status validate_frame(const RgbdFrame& f) {
   if (!f.mask.empty() && (f.mask.type() != CV_8UC1 || f.mask.size() != f.rgb.size())) {
     return Error{ErrorCode::kWrongSize, "mask must be 8-bit single channel of the image's size"};
   }
+  if (!f.no_data.empty() && (f.no_data.type() != CV_8UC1 || f.no_data.size() != f.rgb.size())) {
+    return Error{ErrorCode::kWrongSize,
+                 "no-data mask must be 8-bit single channel of the image's size"};
+  }
   return std::nullopt;
 }
 

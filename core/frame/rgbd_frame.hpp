@@ -18,6 +18,9 @@ struct RgbdFrame {
   cv::Mat depth_m;    ///< [H, W] CV_32FC1, metres along the optical axis; 0 or NaN = invalid
   cv::Mat
       mask;  ///< optional [H, W] CV_8UC1 semantic/dynamic mask (non-zero = masked); empty = none
+  /// optional [H, W] CV_8UC1, non-zero = no data: outside the sensor (the border undistortion
+  /// leaves); colour there is not an observation, depth is 0. Empty = every pixel was sensed.
+  cv::Mat no_data;
   PinholeCamera camera;  ///< intrinsics of rgb and depth (registered), distortion already removed
   std::optional<SE3> T_w_c_gt;  ///< ground-truth camera-to-world pose, when the source has one
 

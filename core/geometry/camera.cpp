@@ -65,6 +65,16 @@ Undistorter::Undistorter(const PinholeCamera& camera) : out_camera_(camera) {
       my[u] = static_cast<float>(camera.fy * yd + camera.cy);
     }
   }
+  // Bilinear resampling needs both neighbours inside the image.
+  no_data_.create(camera.height, camera.width, CV_8UC1);
+  for (int v = 0; v < camera.height; ++v) {
+    for (int u = 0; u < camera.width; ++u) {
+      const float x = map_x_.at<float>(v, u), y = map_y_.at<float>(v, u);
+      const bool inside =
+          x >= 0.0f && x <= camera.width - 1.0f && y >= 0.0f && y <= camera.height - 1.0f;
+      no_data_.at<uint8_t>(v, u) = inside ? 0 : 255;
+    }
+  }
 }
 
 void Undistorter::undistort_color(const cv::Mat& rgb_in, cv::Mat& rgb_out) const {

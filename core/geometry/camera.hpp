@@ -49,10 +49,14 @@ class Undistorter {
   void undistort_color(const cv::Mat& rgb_in, cv::Mat& rgb_out) const;
   /// Nearest-neighbour resampling so depths are never blended across edges; outside = 0 (invalid).
   void undistort_depth(const cv::Mat& depth_in, cv::Mat& depth_out) const;
+  /// [H, W] CV_8UC1: 255 at output pixels whose source lies outside the sensor (colour there is
+  /// black, or blended with black, and depth is 0: no data), 0 elsewhere.
+  const cv::Mat& no_data() const { return no_data_; }
 
  private:
   PinholeCamera out_camera_;
   cv::Mat map_x_, map_y_;  // [H, W] float source coordinates
+  cv::Mat no_data_;
 };
 
 }  // namespace splatmap

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <limits>
 
 #include "core/common/timing.hpp"
@@ -34,6 +35,23 @@ void strided_grid(int width, int height, int stride, int phase, std::vector<int3
   for (int y = oy; y < height; y += stride) {
     for (int x = ox; x < width; x += stride) ids.push_back(y * width + x);
   }
+}
+
+/// One Adam step on the keyframe's pose along dL/dxi (T_c_w(xi) = exp(xi) T_c_w, xi = (rho,
+/// phi)), re-linearised at xi = 0 every step; the moments live in the keyframe.
+void step_pose(const Vector6d& grad, double lr_m, double lr_rad, Keyframe& kf) {
+  constexpr double kBeta1 = 0.9, kBeta2 = 0.999, kEps = 1e-12;
+  ++kf.pose_steps;
+  kf.pose_m = kBeta1 * kf.pose_m + (1.0 - kBeta1) * grad;
+  kf.pose_v = kBeta2 * kf.pose_v + (1.0 - kBeta2) * grad.cwiseProduct(grad);
+  const double c1 = 1.0 - std::pow(kBeta1, kf.pose_steps);
+  const double c2 = 1.0 - std::pow(kBeta2, kf.pose_steps);
+  Vector6d xi;
+  for (int k = 0; k < 6; ++k) {
+    const double lr = k < 3 ? lr_m : lr_rad;
+    xi[k] = -lr * (kf.pose_m[k] / c1) / (std::sqrt(kf.pose_v[k] / c2) + kEps);
+  }
+  kf.T_w_c = (SE3::exp(xi) * kf.T_w_c.inverse()).inverse();
 }
 
 }  // namespace
@@ -111,9 +129,10 @@ MappingResult Mapper::add_keyframe(Keyframe keyframe, const std::function<void()
   while (static_cast<int>(window_.size()) > config_.window_size) {
     const Keyframe& old = window_.front();
     history_.offer(old.id, old.frame, old.T_w_c, old.back_mask());
+    retired_poses_.emplace_back(old.id, old.T_w_c);
     window_.pop_front();
   }
-  const Keyframe& kf = window_.back();
+  Keyframe& kf = window_.back();
 
   result.cap = gaussian_cap();
   const bool compacting = result.cap > 0 && compaction_.method != CompactionMethod::kNone;
@@ -165,9 +184,9 @@ void Mapper::apply_edit(const MapEdit& edit) {
 
 CompactionRun Mapper::compact_to(size_t target) {
   CompactionRun run;
-  const Keyframe* probe = window_.size() >= 2 ? &window_[window_.size() - 2]
-                          : !window_.empty()  ? &window_.back()
-                                              : nullptr;
+  Keyframe* probe = window_.size() >= 2 ? &window_[window_.size() - 2]
+                    : !window_.empty()  ? &window_.back()
+                                        : nullptr;
   if (probe != nullptr) run.loss_before = optimise_step(*probe, StepMode::kEvaluate);
   const Clock::time_point t0 = Clock::now();
   const MapEdit edit = plan_compaction(map_, target, compaction_, *executor_, &run.report);
@@ -236,9 +255,9 @@ MapMemory Mapper::memory() const {
   m.optimizer = static_cast<int64_t>(adam_->adam.size() * GaussianAdam::kBytesPerGaussian);
   m.rasterizers = static_cast<int64_t>(2 * raster_->workspace_bytes());
   for (const Keyframe& kf : window_) {
-    for (const cv::Mat* mat :
-         {&kf.frame.rgb, &kf.frame.gray, &kf.frame.depth_m, &kf.frame.weight,
-          &kf.frame.reference_mask, &kf.masks.expand, &kf.masks.map, &kf.masks.back}) {
+    for (const cv::Mat* mat : {&kf.frame.rgb, &kf.frame.gray, &kf.frame.depth_m, &kf.frame.weight,
+                               &kf.frame.reference_mask, &kf.frame.no_data, &kf.masks.expand,
+                               &kf.masks.map, &kf.masks.back}) {
       m.keyframes += static_cast<int64_t>(mat->total() * mat->elemSize());
     }
   }
@@ -248,6 +267,7 @@ MapMemory Mapper::memory() const {
 
 void Mapper::restore(GaussianMap map) {
   map_ = std::move(map);
+  for (const Keyframe& kf : window_) retired_poses_.emplace_back(kf.id, kf.T_w_c);
   window_.clear();
   history_.clear();       // its poses belong to the previous map
   adam_->adam.resize(0);  // compact() and expansion grow it again as Gaussians are optimised
@@ -274,7 +294,17 @@ int Mapper::iterate(int iterations, double budget_ms, double elapsed_ms, double 
   return done;
 }
 
-const Keyframe& Mapper::pick_keyframe(int iteration, bool newest_first) {
+std::optional<SE3> Mapper::keyframe_pose(int64_t id) const {
+  for (const Keyframe& kf : window_) {
+    if (kf.id == id) return kf.T_w_c;
+  }
+  for (auto it = retired_poses_.rbegin(); it != retired_poses_.rend(); ++it) {
+    if (it->first == id) return it->second;
+  }
+  return std::nullopt;
+}
+
+Keyframe& Mapper::pick_keyframe(int iteration, bool newest_first) {
   SPLATMAP_CHECK(!window_.empty(), "Mapper: empty window");
   if (newest_first) {
     if (iteration % 2 == 0 || window_.size() == 1) return window_.back();
@@ -285,7 +315,7 @@ const Keyframe& Mapper::pick_keyframe(int iteration, bool newest_first) {
   return window_[any(rng_)];
 }
 
-double Mapper::optimise_step(const Keyframe& kf, StepMode mode) {
+double Mapper::optimise_step(Keyframe& kf, StepMode mode) {
   Optimizer& opt = *adam_;
   const int w = kf.frame.width();
   const int h = kf.frame.height();
@@ -309,8 +339,11 @@ double Mapper::optimise_step(const Keyframe& kf, StepMode mode) {
     return image + isotropy_loss(map_, render.visible, config_.isotropy_weight, nullptr);
   }
   opt.active.assign(render.visible.begin(), render.visible.end());
+  const bool refine_pose =
+      !kf.starts_segment && (config_.lr_pose_m > 0.0 || config_.lr_pose_rad > 0.0);
   raster_->backward({opt.v_color.data(), opt.v_depth.data(), opt.v_alpha.data()}, opt.grads, true,
-                    false);
+                    refine_pose);
+  if (refine_pose) step_pose(opt.grads.v_pose, config_.lr_pose_m, config_.lr_pose_rad, kf);
   backtrack();
   const double iso =
       isotropy_loss(map_, opt.active, config_.isotropy_weight, &opt.grads.v_log_scales);

@@ -71,6 +71,12 @@ struct MapperConfig {
   double lr_quats = 1e-3;           ///< quaternion components
   double lr_opacity_logits = 5e-2;  ///< opacity logits
   double lr_sh_dc = 3e-2;           ///< SH DC coefficients
+  // Keyframe pose refinement (MonoGS-style joint optimisation): each step also moves the
+  // keyframe's pose along the rasterizer's pose gradient, by Adam on the left increment xi, so
+  // the map is fitted to poses that agree with each other. The first keyframe of a map segment
+  // stays fixed (it fixes the map's frame). 0 turns a part off.
+  double lr_pose_m = 0.0;    ///< keyframe pose refinement, translation, m per iteration (0 = off)
+  double lr_pose_rad = 0.0;  ///< keyframe pose refinement, rotation, rad per iteration (0 = off)
   // Expansion.
   int seed_pixel_stride = 2;       ///< expansion samples every n-th pixel (>= 1)
   double seed_scale_factor = 0.5;  ///< new Gaussian in-plane std-dev on the image as a
@@ -166,6 +172,9 @@ class Mapper {
   const GaussianMap& map() const { return map_; }
   const std::deque<Keyframe>& window() const { return window_; }
   const KeyframeHistory& history() const { return history_; }
+  /// The pose of keyframe `id` as mapping left it (refined by lr_pose_*; tracking's otherwise),
+  /// for keyframes in the window or that have left it; none for an id never mapped.
+  std::optional<SE3> keyframe_pose(int64_t id) const;
 
  private:
   struct Optimizer;  // Adam state, one moment pair per parameter array, and per-step buffers
@@ -173,7 +182,7 @@ class Mapper {
   /// backward pass and Adam step; without, updates the map statistics from the render.
   /// kEvaluate only measures the loss (no statistics, no step).
   enum class StepMode { kApply, kStats, kEvaluate };
-  double optimise_step(const Keyframe& kf, StepMode mode);
+  double optimise_step(Keyframe& kf, StepMode mode);
   /// The compaction target for a cap: map_budget.low_water x cap (at least 1).
   size_t low_water(int64_t cap) const;
   /// The cap after expanding from `before` Gaussians: compaction, then throttling (header).
@@ -186,7 +195,7 @@ class Mapper {
   /// Returns the iterations run; *first_loss gets the first one's loss (if not null).
   int iterate(int iterations, double budget_ms, double elapsed_ms, double reserve_ms,
               bool newest_first, double* first_loss);
-  const Keyframe& pick_keyframe(int iteration, bool newest_first);
+  Keyframe& pick_keyframe(int iteration, bool newest_first);
   void update_stats(const raster::RenderOutput& render);
   /// Adds the gradients of masking.backtrack_keyframes history views to the step's (header).
   void backtrack();
@@ -201,6 +210,7 @@ class Mapper {
   std::unique_ptr<raster::Rasterizer> raster_;
   std::unique_ptr<Optimizer> adam_;
   std::deque<Keyframe> window_;
+  std::vector<std::pair<int64_t, SE3>> retired_poses_;  // (id, pose) of keyframes that left it
   KeyframeHistory history_;
   int backtrack_views_ = 0;                 // history views rendered since add_keyframe() began
   double raster_bytes_per_gaussian_ = 0.0;  // largest measured (gaussian_cap())

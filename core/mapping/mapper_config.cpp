@@ -24,10 +24,16 @@ Status validate_optimisation(const MapperConfig& c) {
   const struct {
     const char* name;
     double value;
-  } non_negative[] = {{"color_weight", c.color_weight},           {"depth_weight", c.depth_weight},
-                      {"isotropy_weight", c.isotropy_weight},     {"lr_means_m", c.lr_means_m},
-                      {"lr_log_scales", c.lr_log_scales},         {"lr_quats", c.lr_quats},
-                      {"lr_opacity_logits", c.lr_opacity_logits}, {"lr_sh_dc", c.lr_sh_dc}};
+  } non_negative[] = {{"color_weight", c.color_weight},
+                      {"depth_weight", c.depth_weight},
+                      {"isotropy_weight", c.isotropy_weight},
+                      {"lr_means_m", c.lr_means_m},
+                      {"lr_log_scales", c.lr_log_scales},
+                      {"lr_quats", c.lr_quats},
+                      {"lr_opacity_logits", c.lr_opacity_logits},
+                      {"lr_sh_dc", c.lr_sh_dc},
+                      {"lr_pose_m", c.lr_pose_m},
+                      {"lr_pose_rad", c.lr_pose_rad}};
   for (const auto& f : non_negative) {
     if (!finite_non_negative(f.value)) return bad(f.name, "finite and >= 0", f.value);
   }

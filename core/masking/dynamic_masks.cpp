@@ -113,10 +113,11 @@ void make_keyframe_masks(const ProcessedFrame& frame, const SE3& T_w_c, const cv
                  "make_keyframe_masks: opacity image differs from the frame");
   out.geometric_dynamic_fraction = 0.0;
   out.breaker_tripped = false;
-  if (!config.enabled) {
+  if (!config.enabled) {  // nothing masked but where the sensor saw nothing (frame.no_data)
     for (cv::Mat* m : {&out.expand, &out.map, &out.back}) {
       m->create(size, CV_32FC1);
       m->setTo(1.0f);
+      if (!frame.no_data.empty()) m->setTo(0.0f, frame.no_data);
     }
     out.masked_fraction = 0.0;
     return;

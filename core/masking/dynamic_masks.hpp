@@ -67,7 +67,7 @@ struct KeyframeMasks {
 
 /// The keyframe's masks from its prior (frame.weight = M'_sem), the tracking render's opacity
 /// (`alpha`, empty = none: M_vis = 1) and the window references. With `config.enabled` false
-/// every mask is all ones.
+/// every mask is all ones but 0 where frame.no_data is set (enabled, frame.weight carries it).
 void make_keyframe_masks(const ProcessedFrame& frame, const SE3& T_w_c, const cv::Mat& alpha,
                          std::span<const DepthView> references, double tau_track,
                          const MaskingConfig& config, KeyframeMasks& out);

@@ -72,6 +72,7 @@ FrameResult SlamPipeline::track(const RgbdFrame& frame) {
       tracker_.reset(SE3::identity(), frame.t_s);
       begin_segment(0, SE3::identity(), nullptr);
       out.is_keyframe = true;
+      out.keyframe_id = pending_->id;
     }
     out.timings.track_ms = ms_since(t0);
     return out;
@@ -113,6 +114,7 @@ FrameResult SlamPipeline::track(const RgbdFrame& frame) {
     pending_ = make_keyframe(out.T_w_c);
     out.is_keyframe = true;
   }
+  if (out.is_keyframe) out.keyframe_id = pending_->id;  // this frame's (also from handle_lost)
   out.timings.track_ms = ms_since(t0);
   return out;
 }
@@ -195,6 +197,8 @@ void SlamPipeline::apply_semantic_prior(const RgbdFrame& frame, FrameResult& out
   out.prior_iou = frame_.reference_mask.empty() || out.prior_failed
                       ? std::numeric_limits<double>::quiet_NaN()
                       : dynamic_iou(frame_.weight, frame_.reference_mask);
+  // No data (the undistortion border): nothing to track or map there, whatever the prior says.
+  if (!frame_.no_data.empty()) frame_.weight.setTo(0.0f, frame_.no_data);
 }
 
 std::shared_ptr<const GaussianMap> SlamPipeline::tracking_map(int* segment) const {

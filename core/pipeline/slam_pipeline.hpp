@@ -73,6 +73,7 @@ struct FrameResult {
   TrackingState state = TrackingState::kInitializing;
   TrackingQuality quality;
   bool is_keyframe = false;
+  int64_t keyframe_id = -1;      ///< the keyframe's id when is_keyframe (keyframe_pose())
   int64_t map_size = 0;          ///< Gaussians in the map tracking used
   int64_t map_version = 0;       ///< publication count of that map (0 = none yet)
   int segment = 0;               ///< map segment of the pose (a new one after reinit_after_s lost)
@@ -130,6 +131,9 @@ class SlamPipeline {
   /// The latest published map (thread-safe); null before the first keyframe is mapped.
   /// `version`, if given, receives its publication count (0 = none yet).
   std::shared_ptr<const GaussianMap> map_snapshot(int64_t* version = nullptr) const;
+  /// Mapping side (or when it is idle): keyframe `id`'s pose as mapping left it (refined when
+  /// mapping.lr_pose_* > 0, Mapper::keyframe_pose); none for a keyframe not mapped.
+  std::optional<SE3> keyframe_pose(int64_t id) const { return mapper_.keyframe_pose(id); }
   /// Map segments started so far after the first (tracking side).
   int segments_started() const { return segments_started_; }
   /// The last frame track() prepared (tracking side).

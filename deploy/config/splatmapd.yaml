@@ -125,6 +125,8 @@ pipeline:
     lr_quats: 0.001                             # quaternion components
     lr_opacity_logits: 0.05                     # opacity logits
     lr_sh_dc: 0.03                              # SH DC coefficients
+    lr_pose_m: 0.0                              # keyframe pose refinement, translation, m per iteration (0 = off)
+    lr_pose_rad: 0.0                            # keyframe pose refinement, rotation, rad per iteration (0 = off)
     seed_pixel_stride: 2                        # expansion samples every n-th pixel (>= 1)
     seed_scale_factor: 0.5                      # new Gaussian in-plane std-dev on the image as a fraction of the seeding grid spacing (seed_pixel_stride px)
     seed_surfels: true                          # seeds are flat discs on the local depth surface (false: spheres)

@@ -213,6 +213,9 @@ Status TumSource::load_images(const TumEntry& entry, RgbdFrame& frame) {
     undistorter_->undistort_color(rgb_raw_, frame.rgb);
     undistorter_->undistort_depth(depth_raw_, frame.depth_m);
     if (has_masks_) undistorter_->undistort_depth(mask_raw_, frame.mask);
+    undistorter_->no_data().copyTo(frame.no_data);
+  } else {
+    frame.no_data.release();
   }
   return std::nullopt;
 }

@@ -51,6 +51,7 @@ struct RunOptions {
 /// Everything the callbacks collect while the pipeline runs.
 struct RunLog {
   Trajectory estimate, ground_truth;
+  std::vector<std::pair<size_t, int64_t>> keyframe_estimates;  // (index in estimate, keyframe id)
   std::vector<EvalSample> samples;
   std::vector<double> track_ms, prepare_ms, render_ms, coarse_ms, fine_ms, map_ms;
   std::vector<double> map_iterations;
@@ -172,7 +173,11 @@ SlamRunner::ResultCallback make_result_callback(const RunOptions& o, RunLog& log
       std::make_shared<std::chrono::steady_clock::time_point>(std::chrono::steady_clock::now());
   auto start = *last_progress;
   return [&o, &log, total, last_progress, start](const FrameResult& r, const ProcessedFrame& f) {
-    if (r.state != TrackingState::kLost) log.estimate.push_back({r.t_s, r.T_w_c});
+    if (r.state != TrackingState::kLost) {
+      if (r.keyframe_id >= 0)
+        log.keyframe_estimates.emplace_back(log.estimate.size(), r.keyframe_id);
+      log.estimate.push_back({r.t_s, r.T_w_c});
+    }
     if (f.T_w_c_gt) log.ground_truth.push_back({r.t_s, *f.T_w_c_gt});
     log.track_ms.push_back(r.timings.track_ms);
     log.prepare_ms.push_back(r.timings.prepare_ms);
@@ -203,9 +208,11 @@ SlamRunner::ResultCallback make_result_callback(const RunOptions& o, RunLog& log
     if (o.eval_every > 0 && (strided || r.is_keyframe) && r.state != TrackingState::kLost) {
       EvalSample s;
       s.depth_valid = valid_depth_mask(f.depth_m);
+      if (!f.no_data.empty()) cv::compare(f.no_data, 0, s.sensed, cv::CMP_EQ);
       s.camera = f.camera;
       s.T_w_c = r.T_w_c;
       s.keyframe = r.is_keyframe;
+      s.keyframe_id = r.keyframe_id;
       s.strided = strided;
       s.t_s = r.t_s;
       s.T_w_c_gt = f.T_w_c_gt;
@@ -282,8 +289,21 @@ nlohmann::json make_summary(const RunOptions& o, const std::string& source_name,
   summary["ssim"] = quality["ssim"];
   summary["psnr_db_valid_depth"] = quality["psnr_db_valid_depth"];
   summary["ssim_valid_depth"] = quality["ssim_valid_depth"];
+  summary["psnr_db_with_border"] = quality["psnr_db_with_border"];
   summary["eval_samples"] = quality["samples"];
   return summary;
+}
+
+/// Keyframes take the poses mapping left them at (refined with mapping.lr_pose_*): in the
+/// trajectory and in the render-quality samples. Other frames keep tracking's pose.
+void apply_keyframe_poses(const SlamPipeline& pipeline, RunLog& log) {
+  for (const auto& [index, id] : log.keyframe_estimates) {
+    if (const std::optional<SE3> T = pipeline.keyframe_pose(id)) log.estimate[index].T_w_c = *T;
+  }
+  for (EvalSample& s : log.samples) {
+    if (s.keyframe_id < 0) continue;
+    if (const std::optional<SE3> T = pipeline.keyframe_pose(s.keyframe_id)) s.T_w_c = *T;
+  }
 }
 
 int run_slam(const RunOptions& o) {
@@ -335,6 +355,7 @@ int run_slam(const RunOptions& o) {
   const double refine_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_refine).count();
 
+  apply_keyframe_poses(pipeline, log);
   const std::shared_ptr<const GaussianMap> map = pipeline.map_snapshot();
   const GaussianMap empty_map;
   const GaussianMap& final_map = map ? *map : empty_map;

@@ -86,6 +86,7 @@ nlohmann::json render_quality_json(const GaussianMap& map, const std::vector<Eva
   raster::Rasterizer raster(raster_config, ex);
   std::vector<double> psnr[3], ssim[3];      // all, keyframes, non-keyframes
   std::vector<double> psnr_d[3], ssim_d[3];  // the same on valid-depth pixels
+  std::vector<double> psnr_b[3];             // PSNR with the undistortion border counted
   cv::Mat render8;
   for (const EvalSample& s : samples) {
     raster::RenderView view;
@@ -94,13 +95,15 @@ nlohmann::json render_quality_json(const GaussianMap& map, const std::vector<Eva
     const raster::RenderOutput& out = raster.forward(map, view);
     cv::Mat render(out.height, out.width, CV_32FC3, const_cast<float*>(out.color.data()));
     render.convertTo(render8, CV_8UC3, 255.0);
-    const Result<double> p = compute_psnr(render8, s.rgb8);
-    const Result<double> q = compute_ssim(render8, s.rgb8);
+    const Result<double> p = compute_psnr(render8, s.rgb8, s.sensed);
+    const Result<double> pb = compute_psnr(render8, s.rgb8);
+    const Result<double> q = compute_ssim(render8, s.rgb8, s.sensed);
     const Result<double> pd = compute_psnr(render8, s.rgb8, s.depth_valid);
     const Result<double> qd = compute_ssim(render8, s.rgb8, s.depth_valid);
-    if (!p || !q || !pd || !qd) continue;
+    if (!p || !pb || !q || !pd || !qd) continue;
     auto add = [&](int g) {
       psnr[g].push_back(std::min(*p, kMaxPsnrDb));
+      psnr_b[g].push_back(std::min(*pb, kMaxPsnrDb));
       ssim[g].push_back(*q);
       psnr_d[g].push_back(std::min(*pd, kMaxPsnrDb));
       ssim_d[g].push_back(*qd);
@@ -118,6 +121,7 @@ nlohmann::json render_quality_json(const GaussianMap& map, const std::vector<Eva
           {"ssim", groups(ssim)},
           {"psnr_db_valid_depth", groups(psnr_d)},
           {"ssim_valid_depth", groups(ssim_d)},
+          {"psnr_db_with_border", groups(psnr_b)},
           {"samples",
            {{"all", psnr[0].size()},
             {"keyframes", psnr[1].size()},

@@ -21,21 +21,26 @@ namespace splatmap::cli {
 struct EvalSample {
   cv::Mat rgb8;          ///< [H, W] CV_8UC3 observed colour at the processing resolution
   cv::Mat depth_valid;   ///< [H, W] CV_8UC1 255 where the observed depth is valid
+  cv::Mat sensed;        ///< [H, W] CV_8UC1 255 where the sensor saw the scene (not the
+                         ///< undistortion border); empty = everywhere
   PinholeCamera camera;  ///< processing-resolution intrinsics
   SE3 T_w_c;             ///< estimated pose
   bool keyframe = false;
-  bool strided = false;  ///< one of the every-n-th frames (the "all" group)
+  int64_t keyframe_id = -1;  ///< its keyframe id (FrameResult::keyframe_id)
+  bool strided = false;      ///< one of the every-n-th frames (the "all" group)
   double t_s = 0.0;
   std::optional<SE3> T_w_c_gt;  ///< ground-truth pose, when the source has one
   cv::Mat static_mask8;         ///< [H, W] CV_8UC1 the frame's prior M'_sem, 255 = static
 };
 
-/// PSNR / SSIM of the map rendered at each sample's pose against its colour (whole image):
+/// PSNR / SSIM of the map rendered at each sample's pose against its colour (the whole image
+/// the sensor saw: every pixel but the undistortion border, EvalSample::sensed):
 /// {"psnr_db": {"all", "keyframes", "non_keyframes"}, "ssim": {...}, "samples": {...}}, means
 /// over the groups: "all" = the strided samples (every n-th frame, keyframes among them
 /// included), "non_keyframes" = the strided samples that are not keyframes (views the map was
 /// not optimised on), "keyframes" = every keyframe. Null where a group is empty. The same again
-/// over the pixels with valid observed depth only: "psnr_db_valid_depth", "ssim_valid_depth".
+/// over the pixels with valid observed depth only: "psnr_db_valid_depth", "ssim_valid_depth";
+/// and PSNR over every pixel, the border included: "psnr_db_with_border".
 /// Renders run on `ex`.
 nlohmann::json render_quality_json(const GaussianMap& map, const std::vector<EvalSample>& samples,
                                    const raster::RasterConfig& raster, Executor& ex);

@@ -155,6 +155,10 @@ void visit_pipeline_config_fields(C& c, Visitor&& v) {
   v("mapping.lr_quats", c.mapping.lr_quats, "quaternion components");
   v("mapping.lr_opacity_logits", c.mapping.lr_opacity_logits, "opacity logits");
   v("mapping.lr_sh_dc", c.mapping.lr_sh_dc, "SH DC coefficients");
+  v("mapping.lr_pose_m", c.mapping.lr_pose_m,
+    "keyframe pose refinement, translation, m per iteration (0 = off)");
+  v("mapping.lr_pose_rad", c.mapping.lr_pose_rad,
+    "keyframe pose refinement, rotation, rad per iteration (0 = off)");
   v("mapping.seed_pixel_stride", c.mapping.seed_pixel_stride,
     "expansion samples every n-th pixel (>= 1)");
   v("mapping.seed_scale_factor", c.mapping.seed_scale_factor,

@@ -95,6 +95,37 @@ TEST(Undistorter, RestoresStraightLinesOfADistortedImage) {
     }
 }
 
+// The no-data mask is exactly where the undistorted colour is not the sensor's: a white
+// image stays white at every sensed pixel, and every pixel that darkens (black fill or a blend
+// with it) is marked. TUM fr1's distortion leaves a border at the corners and edges.
+TEST(Undistorter, NoDataMarksExactlyThePixelsOutsideTheSensor) {
+  const PinholeCamera cam{
+      517.3, 516.5, 318.6, 255.3, 640, 480, {0.2624, -0.9531, -0.0054, 0.0026, 1.1633}};
+  const Undistorter und(cam);
+  const cv::Mat& no_data = und.no_data();
+  ASSERT_EQ(no_data.type(), CV_8UC1);
+  ASSERT_EQ(no_data.size(), cv::Size(640, 480));
+  const cv::Mat white(480, 640, CV_8UC3, cv::Scalar(255, 255, 255));
+  cv::Mat out;
+  und.undistort_color(white, out);
+  int marked = 0, darkened = 0;
+  for (int v = 0; v < 480; ++v) {
+    for (int u = 0; u < 640; ++u) {
+      const bool dark = out.at<cv::Vec3b>(v, u) != cv::Vec3b(255, 255, 255);
+      const bool none = no_data.at<uint8_t>(v, u) != 0;
+      marked += none;
+      darkened += dark;
+      if (dark) {
+        EXPECT_TRUE(none) << u << "," << v;
+      }
+    }
+  }
+  EXPECT_EQ(no_data.at<uint8_t>(0, 0), 255);      // a corner
+  EXPECT_EQ(no_data.at<uint8_t>(240, 320), 0);    // the centre
+  EXPECT_GT(darkened, 640 * 480 / 50);            // the border is real (several %)
+  EXPECT_LT(marked, darkened + 640 * 480 / 100);  // marked ~= darkened (a few exactly-white)
+}
+
 TEST(RgbdFrame, ValidateChecksTypesAndSizes) {
   RgbdFrame f;
   f.rgb = cv::Mat(480, 640, CV_8UC3, cv::Scalar(0));
@@ -104,6 +135,9 @@ TEST(RgbdFrame, ValidateChecksTypesAndSizes) {
   EXPECT_EQ(validate_frame(f)->code, ErrorCode::kWrongSize);
   f.depth_m = cv::Mat(480, 640, CV_8U);
   EXPECT_EQ(validate_frame(f)->code, ErrorCode::kBadDepthFormat);
+  f.depth_m = cv::Mat(480, 640, CV_32F, cv::Scalar(1.0f));
+  f.no_data = cv::Mat(240, 320, CV_8U, cv::Scalar(0));
+  EXPECT_EQ(validate_frame(f)->code, ErrorCode::kWrongSize);
 }
 
 }  // namespace

@@ -50,6 +50,21 @@ TEST(PrepareFrame, MaskedSampleMasksItsBlockAndInvalidDepthIsZero) {
   EXPECT_EQ(out.depth_m.at<float>(100, 20), 0.0f);
 }
 
+// A no-data sample (outside the sensor) marks its block; a frame without the mask gives none.
+TEST(PrepareFrame, NoDataSampleMarksItsBlock) {
+  RgbdFrame f = edge_frame();
+  ProcessedFrame out;
+  prepare_frame(f, ProcessingConfig{}, out);
+  EXPECT_TRUE(out.no_data.empty());
+  f.no_data = cv::Mat(480, 640, CV_8U, cv::Scalar(0));
+  f.no_data.at<uint8_t>(21, 41) = 1;
+  prepare_frame(f, ProcessingConfig{}, out);
+  ASSERT_EQ(out.no_data.size(), cv::Size(320, 240));
+  EXPECT_EQ(out.no_data.at<uint8_t>(10, 20), 255);
+  EXPECT_EQ(cv::countNonZero(out.no_data), 1);
+  EXPECT_EQ(out.weight.at<float>(10, 20), 1.0f);  // the pipeline zeroes it, after the prior
+}
+
 // Colour is the mean of each 2x2 block (cv::INTER_AREA's result, less its 8-bit rounding), and
 // intensity is computed from it, on the frame being prepared (not a previous one in `out`).
 TEST(PrepareFrame, ColourIsTheBlockMeanAndIntensityFollowsIt) {

@@ -169,6 +169,59 @@ TEST(Mapper, BudgetStopsIterations) {
   EXPECT_EQ(mapper.add_keyframe(trajectory_keyframe(1, 0.2)).iterations, 0);
 }
 
+// Keyframe pose refinement (mapping.lr_pose_*): with the map held still (Gaussian rates 0, no
+// expansion), a keyframe tracked 3.7 cm and 1.3 deg off moves to a pose where the map renders
+// its image better (translation and rotation trade off over this little parallax, so the
+// translation is not the measure); the segment's first keyframe stays
+// put; with the pose rates at 0 (the default) poses stay tracking's.
+TEST(Mapper, PoseRefinementAlignsAnOffsetKeyframeWithTheMap) {
+  const SE3 T_w_1 = SyntheticSource::pose_at(0.05);
+  Vector6d offset;
+  offset << 0.03, -0.015, 0.015, 0.015, -0.015, 0.01;
+  const Keyframe second = make_keyframe(1, T_w_1 * SE3::exp(offset), 0.05);
+  raster::Rasterizer raster(test_raster_config());
+  double psnr_offset = 0.0, psnr_true = 0.0;
+  auto run = [&](double lr_m, double lr_rad) {
+    MapperConfig config = test_mapper_config(120);
+    config.lr_means_m = config.lr_log_scales = config.lr_quats = 0.0;
+    config.lr_opacity_logits = config.lr_sh_dc = 0.0;
+    config.expand_min_alpha = 0.0;
+    config.expand_depth_error_m = config.expand_color_error = 1e3;
+    config.seed_missing_depth = false;
+    config.lr_pose_m = lr_m;
+    config.lr_pose_rad = lr_rad;
+    Mapper mapper(config, test_raster_config());
+    Keyframe first = trajectory_keyframe(0, 0.0);
+    first.starts_segment = true;
+    mapper.add_keyframe(first);
+    mapper.add_keyframe(second);
+    EXPECT_TRUE(mapper.keyframe_pose(0).has_value());
+    EXPECT_FALSE(mapper.keyframe_pose(2).has_value());
+    const Vector6d e0 = (SyntheticSource::pose_at(0.0).inverse() * *mapper.keyframe_pose(0)).log();
+    EXPECT_EQ(e0.norm(), 0.0) << "the segment's first keyframe moved";
+    psnr_offset =
+        render_psnr(render_at(raster, mapper.map(), second.frame, second.T_w_c), second.frame);
+    psnr_true = render_psnr(render_at(raster, mapper.map(), second.frame, T_w_1), second.frame);
+    return std::make_pair(
+        *mapper.keyframe_pose(1),
+        render_psnr(render_at(raster, mapper.map(), second.frame, *mapper.keyframe_pose(1)),
+                    second.frame));
+  };
+  const auto [fixed, psnr_fixed] = run(0.0, 0.0);
+  EXPECT_NEAR((second.T_w_c.inverse() * fixed).log().norm(), 0.0, 1e-9);
+  const auto [refined, psnr_refined] = run(1e-3, 1e-3);
+  const Vector6d e = (T_w_1.inverse() * refined).log();
+  std::printf(
+      "PSNR at the offset pose %.2f dB, refined %.2f dB, true %.2f dB; rotation error "
+      "%.3f -> %.3f deg\n",
+      psnr_offset, psnr_refined, psnr_true, offset.tail<3>().norm() * 180 / M_PI,
+      e.tail<3>().norm() * 180 / M_PI);
+  // Measured: 19.58 -> 19.91 dB (true pose 20.64), rotation 1.34 -> 1.15 deg: a nearby optimum
+  // of the L1 mapping loss, not the true pose; a step of the wrong sign makes both worse.
+  EXPECT_GT(psnr_refined, psnr_offset + 0.2);
+  EXPECT_LT(e.tail<3>().norm(), 0.9 * offset.tail<3>().norm());
+}
+
 TEST(MapperConfig, ValidateNamesTheField) {
   EXPECT_FALSE(MapperConfig{}.validate().has_value());
   const struct {
@@ -187,6 +240,8 @@ TEST(MapperConfig, ValidateNamesTheField) {
       {[](MapperConfig& c) { c.lr_quats = -1.0; }, "mapping.lr_quats"},
       {[](MapperConfig& c) { c.lr_opacity_logits = -1.0; }, "mapping.lr_opacity_logits"},
       {[](MapperConfig& c) { c.lr_sh_dc = -1.0; }, "mapping.lr_sh_dc"},
+      {[](MapperConfig& c) { c.lr_pose_m = -1.0; }, "mapping.lr_pose_m"},
+      {[](MapperConfig& c) { c.lr_pose_rad = NAN; }, "mapping.lr_pose_rad"},
       {[](MapperConfig& c) { c.seed_pixel_stride = 0; }, "mapping.seed_pixel_stride"},
       {[](MapperConfig& c) { c.seed_scale_factor = 0.0; }, "mapping.seed_scale_factor"},
       {[](MapperConfig& c) { c.seed_opacity = 1.0; }, "mapping.seed_opacity"},

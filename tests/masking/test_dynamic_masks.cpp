@@ -166,6 +166,13 @@ TEST(DynamicMasks, DecoupledMasksEachLeaveOutTheirOwnCues) {
   config.enabled = false;
   make_keyframe_masks(cur, SE3::identity(), alpha, refs, 0.5, config, m);
   for (const cv::Mat* mask : {&m.expand, &m.map, &m.back}) EXPECT_EQ(count_dynamic(*mask), 0);
+  // ... but where the sensor saw nothing.
+  cur.no_data = cv::Mat::zeros(kH, kW, CV_8UC1);
+  cur.no_data(thin).setTo(255);
+  make_keyframe_masks(cur, SE3::identity(), alpha, refs, 0.5, config, m);
+  for (const cv::Mat* mask : {&m.expand, &m.map, &m.back}) {
+    EXPECT_EQ(count_dynamic(*mask), thin.area());
+  }
 }
 
 TEST(DynamicMasks, CircuitBreakerDropsTheGeometricMaskWhenMostOfTheViewIsFlagged) {

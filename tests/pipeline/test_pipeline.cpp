@@ -7,8 +7,10 @@
 
 #include "core/eval/ate.hpp"
 #include "core/pipeline/slam_pipeline.hpp"
+#include "drivers/dataset/tum_source.hpp"
 #include "drivers/synthetic/synthetic_source.hpp"
 #include "tests/pipeline/pipeline_fixture.hpp"
+#include "tests/support/data_dir.hpp"
 #include "tests/support/pooled_pipeline.hpp"
 #include "tests/support/slam_scenes.hpp"
 
@@ -38,6 +40,53 @@ TEST(Pipeline, ShortSyntheticSequenceStaysUnderAteBound) {
   EXPECT_LT(ate->error_m.rmse, 0.01) << "ATE RMSE " << ate->error_m.rmse << " m";
   EXPECT_GE(keyframes, 45 / test::fast_pipeline_config().keyframes.max_interval);
   EXPECT_GT(pipeline.map_snapshot()->size(), 1000u);
+}
+
+// The border undistortion leaves (TUM fr1) has no data: tracking and mapping weigh it 0, and
+// the first keyframe seeds nothing there (without this, missing-depth seeding filled it with
+// black Gaussians that smeared into other views).
+TEST(Pipeline, NothingIsSeededWhereTheSensorSawNothing) {
+  SKIP_WITHOUT_DATA("tum_fr1_rpy_f200-299");
+  auto src = TumSource::open({.path = test::data_path("tum_fr1_rpy_f200-299")});
+  ASSERT_TRUE(src) << src.error().to_string();
+  RgbdFrame frame;
+  ASSERT_EQ((*src)->next(frame).status, ReadStatus::kFrame);
+  ASSERT_FALSE(frame.no_data.empty());
+  PipelineConfig config;
+  config.mapping.max_iterations = 0;  // the seeds where they were born (the optimiser moves them)
+  test::PooledPipeline pipeline(config);
+  pipeline.process(frame);
+  const ProcessedFrame& f = pipeline.last_frame();
+  ASSERT_FALSE(f.no_data.empty());
+  const int border = cv::countNonZero(f.no_data);
+  EXPECT_GT(border, f.width() * f.height() / 50);
+  for (int y = 0; y < f.height(); ++y) {
+    for (int x = 0; x < f.width(); ++x) {
+      if (f.no_data.at<uint8_t>(y, x) != 0) {
+        ASSERT_EQ(f.weight.at<float>(y, x), 0.0f);
+      }
+    }
+  }
+  const std::shared_ptr<const GaussianMap> map = pipeline.map_snapshot();
+  ASSERT_TRUE(map && map->size() > 1000);
+  int in_border = 0;
+  for (size_t i = 0; i < map->size(); ++i) {  // keyframe 0 is at the identity
+    const float* m = &map->means()[3 * i];
+    const int u = static_cast<int>(std::lround(f.camera.fx * m[0] / m[2] + f.camera.cx));
+    const int v = static_cast<int>(std::lround(f.camera.fy * m[1] / m[2] + f.camera.cy));
+    // Inside the border: the 3x3 pixels around the projection all without data (a seed stands
+    // for a seed_pixel_stride block, so one next to the border may round into it).
+    bool inside = true;
+    for (int dv = -1; dv <= 1; ++dv) {
+      for (int du = -1; du <= 1; ++du) {
+        const int uu = std::clamp(u + du, 0, f.width() - 1),
+                  vv = std::clamp(v + dv, 0, f.height() - 1);
+        inside = inside && f.no_data.at<uint8_t>(vv, uu) != 0;
+      }
+    }
+    in_border += inside;
+  }
+  EXPECT_EQ(in_border, 0) << "of " << map->size() << " Gaussians, border " << border << " px";
 }
 
 TEST(Pipeline, FirstFrameInitialisesAtIdentity) {

@@ -183,10 +183,14 @@ TEST(ShippedDefaults, PersonFillingTheViewStarvesNothing) {
   EXPECT_GT(peak_prior, 0.75) << "the person no longer fills most of the view";
 }
 
+// PSNR over the pixels the sensor saw (not the undistortion border): measured 20.4 dB here at
+// ~2.3 iterations per keyframe, 18.3 dB with none, so the floor holds whatever the budget
+// affords; 16.2 dB when the border was scored (19.5 when it is seeded but not scored: that is
+// Pipeline.NothingIsSeededWhereTheSensorSawNothing's to catch).
 TEST(ShippedDefaults, TumSlice) {
   SKIP_WITHOUT_DATA(kTumSlice);
   check("TUM slice", run("tum", "--source tum:" + test::data_path(kTumSlice).string()),
-        {0.0205, 0.0, 0});
+        {0.0205, 17.5, 0});
 }
 
 TEST(ShippedDefaults, TumSliceWithoutOptimisation) {
@@ -194,7 +198,7 @@ TEST(ShippedDefaults, TumSliceWithoutOptimisation) {
   check("TUM slice, max_iterations 0",
         run("tum_noopt", "--source tum:" + test::data_path(kTumSlice).string(),
             "mapping:\n  max_iterations: 0\n"),
-        {0.020, 0.0, 0});
+        {0.020, 17.5, 0});
 }
 
 }  // namespace
