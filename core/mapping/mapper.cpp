@@ -129,7 +129,7 @@ MappingResult Mapper::add_keyframe(Keyframe keyframe, const std::function<void()
   while (static_cast<int>(window_.size()) > config_.window_size) {
     const Keyframe& old = window_.front();
     history_.offer(old.id, old.frame, old.T_w_c, old.back_mask());
-    retired_poses_.emplace_back(old.id, old.T_w_c);
+    if (refines_poses()) retired_poses_.emplace_back(old.id, old.T_w_c);
     window_.pop_front();
   }
   Keyframe& kf = window_.back();
@@ -267,7 +267,9 @@ MapMemory Mapper::memory() const {
 
 void Mapper::restore(GaussianMap map) {
   map_ = std::move(map);
-  for (const Keyframe& kf : window_) retired_poses_.emplace_back(kf.id, kf.T_w_c);
+  if (refines_poses()) {
+    for (const Keyframe& kf : window_) retired_poses_.emplace_back(kf.id, kf.T_w_c);
+  }
   window_.clear();
   history_.clear();       // its poses belong to the previous map
   adam_->adam.resize(0);  // compact() and expansion grow it again as Gaussians are optimised
@@ -339,8 +341,7 @@ double Mapper::optimise_step(Keyframe& kf, StepMode mode) {
     return image + isotropy_loss(map_, render.visible, config_.isotropy_weight, nullptr);
   }
   opt.active.assign(render.visible.begin(), render.visible.end());
-  const bool refine_pose =
-      !kf.starts_segment && (config_.lr_pose_m > 0.0 || config_.lr_pose_rad > 0.0);
+  const bool refine_pose = !kf.starts_segment && refines_poses();
   raster_->backward({opt.v_color.data(), opt.v_depth.data(), opt.v_alpha.data()}, opt.grads, true,
                     refine_pose);
   if (refine_pose) step_pose(opt.grads.v_pose, config_.lr_pose_m, config_.lr_pose_rad, kf);

@@ -41,6 +41,7 @@
 #include <memory>
 #include <optional>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "core/common/status.hpp"
@@ -172,9 +173,11 @@ class Mapper {
   const GaussianMap& map() const { return map_; }
   const std::deque<Keyframe>& window() const { return window_; }
   const KeyframeHistory& history() const { return history_; }
-  /// The pose of keyframe `id` as mapping left it (refined by lr_pose_*; tracking's otherwise),
-  /// for keyframes in the window or that have left it; none for an id never mapped.
+  /// The pose of keyframe `id` as mapping left it (refined by lr_pose_*): for keyframes in the
+  /// window, and with refinement on for those that left it too (16 bytes + a pose each, kept
+  /// for the run); none otherwise (tracking's pose stands).
   std::optional<SE3> keyframe_pose(int64_t id) const;
+  bool refines_poses() const { return config_.lr_pose_m > 0.0 || config_.lr_pose_rad > 0.0; }
 
  private:
   struct Optimizer;  // Adam state, one moment pair per parameter array, and per-step buffers
@@ -210,7 +213,7 @@ class Mapper {
   std::unique_ptr<raster::Rasterizer> raster_;
   std::unique_ptr<Optimizer> adam_;
   std::deque<Keyframe> window_;
-  std::vector<std::pair<int64_t, SE3>> retired_poses_;  // (id, pose) of keyframes that left it
+  std::vector<std::pair<int64_t, SE3>> retired_poses_;  // (id, pose) that left it (refinement on)
   KeyframeHistory history_;
   int backtrack_views_ = 0;                 // history views rendered since add_keyframe() began
   double raster_bytes_per_gaussian_ = 0.0;  // largest measured (gaussian_cap())

@@ -132,7 +132,7 @@ class SlamPipeline {
   /// `version`, if given, receives its publication count (0 = none yet).
   std::shared_ptr<const GaussianMap> map_snapshot(int64_t* version = nullptr) const;
   /// Mapping side (or when it is idle): keyframe `id`'s pose as mapping left it (refined when
-  /// mapping.lr_pose_* > 0, Mapper::keyframe_pose); none for a keyframe not mapped.
+  /// mapping.lr_pose_* > 0); none where tracking's stands (Mapper::keyframe_pose).
   std::optional<SE3> keyframe_pose(int64_t id) const { return mapper_.keyframe_pose(id); }
   /// Map segments started so far after the first (tracking side).
   int segments_started() const { return segments_started_; }

@@ -174,8 +174,9 @@ SlamRunner::ResultCallback make_result_callback(const RunOptions& o, RunLog& log
   auto start = *last_progress;
   return [&o, &log, total, last_progress, start](const FrameResult& r, const ProcessedFrame& f) {
     if (r.state != TrackingState::kLost) {
-      if (r.keyframe_id >= 0)
+      if (r.keyframe_id >= 0) {
         log.keyframe_estimates.emplace_back(log.estimate.size(), r.keyframe_id);
+      }
       log.estimate.push_back({r.t_s, r.T_w_c});
     }
     if (f.T_w_c_gt) log.ground_truth.push_back({r.t_s, *f.T_w_c_gt});
