@@ -89,6 +89,50 @@ TEST(Pipeline, NothingIsSeededWhereTheSensorSawNothing) {
   EXPECT_EQ(in_border, 0) << "of " << map->size() << " Gaussians, border " << border << " px";
 }
 
+// Each keyframe's FrameResult names its keyframe, and keyframe_pose() gives the pose mapping
+// left it at: refined (moved) with mapping.lr_pose_*, except the first; without refinement the
+// window's are tracking's and those that left the window are not kept.
+TEST(Pipeline, KeyframePosesAreTheOnesMappingRefined) {
+  auto run = [](double lr) {
+    PipelineConfig config = test::fast_pipeline_config();
+    config.mapping.window_size = 3;
+    config.mapping.lr_pose_m = config.mapping.lr_pose_rad = lr;
+    SyntheticSource source = make_source(30);
+    test::PooledPipeline pipeline(config);
+    std::vector<std::pair<int64_t, SE3>> tracked;
+    RgbdFrame frame;
+    while (source.next(frame).status == ReadStatus::kFrame) {
+      const FrameResult r = pipeline.process(frame);
+      EXPECT_EQ(r.is_keyframe, r.keyframe_id >= 0) << "frame " << r.index;
+      if (r.is_keyframe) {
+        if (!tracked.empty()) {
+          EXPECT_EQ(r.keyframe_id, tracked.back().first + 1);
+        }
+        tracked.emplace_back(r.keyframe_id, r.T_w_c);
+      }
+    }
+    EXPECT_GE(tracked.size(), 5u);
+    int moved = 0, kept = 0;
+    for (size_t k = 0; k < tracked.size(); ++k) {
+      const std::optional<SE3> T = pipeline.keyframe_pose(tracked[k].first);
+      if (!T) continue;
+      ++kept;
+      const double d = (tracked[k].second.inverse() * *T).log().norm();
+      if (k == 0) {
+        EXPECT_EQ(d, 0.0) << "the first keyframe moved";
+      }
+      moved += d > 0.0;
+    }
+    return std::make_pair(moved, kept);
+  };
+  const auto [moved_off, kept_off] = run(0.0);
+  EXPECT_EQ(moved_off, 0);
+  EXPECT_EQ(kept_off, 3);  // the window only
+  const auto [moved_on, kept_on] = run(3e-4);
+  EXPECT_GE(kept_on, 5);
+  EXPECT_EQ(moved_on, kept_on - 1);  // all but the first
+}
+
 TEST(Pipeline, FirstFrameInitialisesAtIdentity) {
   SyntheticSource source = make_source(2);
   test::PooledPipeline pipeline(test::fast_pipeline_config());
