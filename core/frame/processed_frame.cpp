@@ -107,7 +107,8 @@ void prepare_frame(const RgbdFrame& frame, const ProcessingConfig& config, Proce
   out.T_w_c_gt = frame.T_w_c_gt;
   out.camera = resized_camera(frame.camera, w, h);
 
-  if (w == frame.width() && h == frame.height()) {
+  const bool same_size = w == frame.width() && h == frame.height();
+  if (same_size) {
     frame.rgb.convertTo(out.rgb, CV_32FC3, 1.0 / 255.0);
   } else {
     out.rgb.create(h, w, CV_32FC3);  // filled per block below (cv::resize allocates per call)
@@ -115,33 +116,26 @@ void prepare_frame(const RgbdFrame& frame, const ProcessingConfig& config, Proce
 
   out.depth_m.create(h, w, CV_32FC1);
   out.weight.create(h, w, CV_32FC1);
+  if (frame.no_data.empty()) {
+    out.no_data.release();
+  } else if (same_size) {
+    frame.no_data.copyTo(out.no_data);
+  } else {
+    out.no_data.create(h, w, CV_8UC1);  // filled per block below
+  }
   for (int y = 0; y < h; ++y) {
     const int y0 = y * frame.height() / h;
     const int y1 = std::max(y0 + 1, (y + 1) * frame.height() / h);
     for (int x = 0; x < w; ++x) {
       const int x0 = x * frame.width() / w;
       const int x1 = std::max(x0 + 1, (x + 1) * frame.width() / w);
-      if (w != frame.width() || h != frame.height()) {
+      if (!same_size) {
         out.rgb.at<cv::Vec3f>(y, x) = block_colour(frame, x0, x1, y0, y1);
       }
       const BlockDepth b = block_depth(frame, config, x0, x1, y0, y1);
       out.depth_m.at<float>(y, x) = b.depth_m;
       out.weight.at<float>(y, x) = b.masked ? 0.0f : 1.0f;
-    }
-  }
-  cv::cvtColor(out.rgb, out.gray, cv::COLOR_RGB2GRAY);
-  if (frame.no_data.empty()) {
-    out.no_data.release();
-  } else if (w == frame.width() && h == frame.height()) {
-    frame.no_data.copyTo(out.no_data);
-  } else {
-    out.no_data.create(h, w, CV_8UC1);
-    for (int y = 0; y < h; ++y) {
-      const int y0 = y * frame.height() / h;
-      const int y1 = std::max(y0 + 1, (y + 1) * frame.height() / h);
-      for (int x = 0; x < w; ++x) {
-        const int x0 = x * frame.width() / w;
-        const int x1 = std::max(x0 + 1, (x + 1) * frame.width() / w);
+      if (!frame.no_data.empty() && !same_size) {  // any no-data sample marks the block
         uint8_t any = 0;
         for (int yy = y0; yy < y1; ++yy) {
           for (int xx = x0; xx < x1; ++xx) any |= frame.no_data.at<uint8_t>(yy, xx);
@@ -150,6 +144,7 @@ void prepare_frame(const RgbdFrame& frame, const ProcessingConfig& config, Proce
       }
     }
   }
+  cv::cvtColor(out.rgb, out.gray, cv::COLOR_RGB2GRAY);
 }
 
 RgbdFrame to_rgbd_frame(const ProcessedFrame& frame) {

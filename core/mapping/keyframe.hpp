@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "core/frame/processed_frame.hpp"
+#include "core/geometry/pose_adam.hpp"
 #include "core/geometry/se3.hpp"
 #include "core/map/gaussian_map.hpp"
 #include "core/masking/dynamic_masks.hpp"
@@ -26,10 +27,7 @@ struct Keyframe {
   /// (first keyframe, relocalised frames): M_vis = 1.
   cv::Mat visibility;
   KeyframeMasks masks;  ///< set by the mapper; empty masks = frame.weight for every stage
-  /// The mapper's pose refinement (mapper.hpp): Adam moments of the pose increment, steps taken.
-  Vector6d pose_m = Vector6d::Zero();
-  Vector6d pose_v = Vector6d::Zero();
-  int pose_steps = 0;
+  PoseAdam pose_adam;   ///< the mapper's pose refinement state (mapper.hpp)
 
   const cv::Mat& expand_mask() const { return masks.expand.empty() ? frame.weight : masks.expand; }
   const cv::Mat& map_mask() const { return masks.map.empty() ? frame.weight : masks.map; }

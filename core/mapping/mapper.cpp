@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cmath>
 #include <limits>
 
 #include "core/common/timing.hpp"
@@ -35,23 +34,6 @@ void strided_grid(int width, int height, int stride, int phase, std::vector<int3
   for (int y = oy; y < height; y += stride) {
     for (int x = ox; x < width; x += stride) ids.push_back(y * width + x);
   }
-}
-
-/// One Adam step on the keyframe's pose along dL/dxi (T_c_w(xi) = exp(xi) T_c_w, xi = (rho,
-/// phi)), re-linearised at xi = 0 every step; the moments live in the keyframe.
-void step_pose(const Vector6d& grad, double lr_m, double lr_rad, Keyframe& kf) {
-  constexpr double kBeta1 = 0.9, kBeta2 = 0.999, kEps = 1e-12;
-  ++kf.pose_steps;
-  kf.pose_m = kBeta1 * kf.pose_m + (1.0 - kBeta1) * grad;
-  kf.pose_v = kBeta2 * kf.pose_v + (1.0 - kBeta2) * grad.cwiseProduct(grad);
-  const double c1 = 1.0 - std::pow(kBeta1, kf.pose_steps);
-  const double c2 = 1.0 - std::pow(kBeta2, kf.pose_steps);
-  Vector6d xi;
-  for (int k = 0; k < 6; ++k) {
-    const double lr = k < 3 ? lr_m : lr_rad;
-    xi[k] = -lr * (kf.pose_m[k] / c1) / (std::sqrt(kf.pose_v[k] / c2) + kEps);
-  }
-  kf.T_w_c = (SE3::exp(xi) * kf.T_w_c.inverse()).inverse();
 }
 
 }  // namespace
@@ -344,7 +326,13 @@ double Mapper::optimise_step(Keyframe& kf, StepMode mode) {
   const bool refine_pose = !kf.starts_segment && refines_poses();
   raster_->backward({opt.v_color.data(), opt.v_depth.data(), opt.v_alpha.data()}, opt.grads, true,
                     refine_pose);
-  if (refine_pose) step_pose(opt.grads.v_pose, config_.lr_pose_m, config_.lr_pose_rad, kf);
+  if (refine_pose) {  // the rasterizer's pose is T_c_w(xi) = exp(xi) T_c_w
+    Vector6d lr;
+    lr << Eigen::Vector3d::Constant(config_.lr_pose_m),
+        Eigen::Vector3d::Constant(config_.lr_pose_rad);
+    const SE3 T_c_w = SE3::exp(-kf.pose_adam.step(opt.grads.v_pose, lr)) * kf.T_w_c.inverse();
+    kf.T_w_c = T_c_w.inverse();
+  }
   backtrack();
   const double iso =
       isotropy_loss(map_, opt.active, config_.isotropy_weight, &opt.grads.v_log_scales);

@@ -9,16 +9,12 @@
 
 #include "core/common/check.hpp"
 #include "core/common/timing.hpp"
+#include "core/geometry/pose_adam.hpp"
 
 namespace splatmap {
 
 namespace {
 
-constexpr double kAdamBeta1 = 0.9;    // Adam first-moment decay (Kingma & Ba defaults)
-constexpr double kAdamBeta2 = 0.999;  // Adam second-moment decay
-// Adam denominator guard. Pose gradients of the mean L1 loss are O(1e-2..1e1) per unit (m, rad)
-// on the scenes measured, so 1e-8 never dominates sqrt(v) unless a direction has no signal.
-constexpr double kAdamEps = 1e-8;
 /// Loss reported when no render ran or no pixel was usable.
 constexpr double kNoLoss = std::numeric_limits<double>::infinity();
 
@@ -75,8 +71,7 @@ struct FineTracker::RunState {
   double budget_ms;
   SE3 T_c_w;  // current iterate
   Vector6d lr;
-  Vector6d adam_m = Vector6d::Zero(), adam_v = Vector6d::Zero();
-  int adam_t = 0;
+  PoseAdam adam;
   int iterations = 0;
   PhaseRecord phase, previous;
   double first_estimate_ms = 0.0;     // cost guess for the phase's first render
@@ -109,20 +104,6 @@ struct FineTracker::RunState {
   void record_time(Clock::time_point t0) {
     phase.render_ms_sum += ms_since(t0);
     ++phase.renders;
-  }
-  void reset_adam() {
-    adam_m.setZero();
-    adam_v.setZero();
-    adam_t = 0;
-  }
-  Vector6d adam_step(const Vector6d& grad) {
-    ++adam_t;
-    adam_m = kAdamBeta1 * adam_m + (1.0 - kAdamBeta1) * grad;
-    adam_v = kAdamBeta2 * adam_v + (1.0 - kAdamBeta2) * grad.cwiseAbs2();
-    const double c1 = 1.0 - std::pow(kAdamBeta1, adam_t);
-    const double c2 = 1.0 - std::pow(kAdamBeta2, adam_t);
-    const Vector6d denom = ((adam_v / c2).cwiseSqrt().array() + kAdamEps).matrix();
-    return lr.cwiseProduct((adam_m / c1).cwiseQuotient(denom));
   }
 };
 
@@ -170,9 +151,9 @@ bool FineTracker::run_phase(raster::Rasterizer& raster, const GaussianMap& map, 
     if (run.fallback_T_c_w && loss > best_before) {
       // The half-resolution phase ended worse than the initial pose: restart from that.
       run.T_c_w = *run.fallback_T_c_w;
-      run.reset_adam();
+      run.adam.reset();
     } else if (step) {
-      run.T_c_w = SE3::exp(-run.adam_step(grad)) * run.T_c_w;
+      run.T_c_w = SE3::exp(-run.adam.step(grad, run.lr)) * run.T_c_w;
       ++done;
       ++run.iterations;
     } else {
