@@ -2,21 +2,41 @@
 // Stage 4 of the rasterizer: per-tile alpha compositing (forward) and its per-pixel backward.
 // Each tile is processed by one thread; its Gaussians are first copied to contiguous arrays
 // (structure of arrays) and pixels are processed kLanes at a time (half a tile row) in loops
-// that GCC auto-vectorises. Per-(tile, Gaussian) results go to the slot of that entry, stored
-// Gaussian-major (ctx.tile_entry), so the caller sums each Gaussian's slots contiguously in tile
-// order and nothing depends on the thread count.
+// that GCC auto-vectorises. Two builds of those loops (TileKernel, rasterizer.hpp): the portable
+// one, kLanes at a time for the target's baseline ISA (SSE2 on x86-64, NEON on arm64), and on
+// x86-64 an AVX2 one, kAvx2Lanes at a time, compiled from the same templates with the AVX2
+// target attribute and picked at run time (TileContext::avx2). The per-pixel operations are the
+// same in both (no FP contraction), so images are bit-identical; only the lane sums of the
+// per-Gaussian results are grouped differently. Per-(tile, Gaussian) results go to the slot of that
+// entry, stored Gaussian-major (ctx.tile_entry), so the caller sums each Gaussian's slots
+// contiguously in tile order and nothing depends on the thread count.
 
 #include <cstdint>
 #include <vector>
 
 #include "core/raster/rasterizer.hpp"
 
+// The AVX2 kernel exists on x86-64 with GCC or Clang: the same template code under the AVX2
+// target attribute, flattened so no default-ISA copy of a helper is called from it.
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define SPLATMAP_TILE_AVX2 1
+#define SPLATMAP_TILE_AVX2_TARGET __attribute__((target("avx2,fma"), flatten))
+#else
+#define SPLATMAP_TILE_AVX2 0
+#endif
+#if defined(__GNUC__) || defined(__clang__)
+#define SPLATMAP_TILE_FLATTEN __attribute__((flatten))
+#else
+#define SPLATMAP_TILE_FLATTEN
+#endif
+
 namespace splatmap::raster {
 
-inline constexpr int kLanes = 4;                           ///< pixels per SIMD segment
+inline constexpr int kLanes = 4;      ///< pixels per SIMD segment, portable kernel
+inline constexpr int kAvx2Lanes = 8;  ///< pixels per SIMD segment, AVX2 kernel
 inline constexpr int kSegsPerRow = kTileSize / kLanes;     ///< segments per tile row
 inline constexpr int kTilePixels = kTileSize * kTileSize;  ///< pixels per tile
-inline constexpr int kTileSegs = kTilePixels / kLanes;     ///< segments per tile
+inline constexpr int kTileSegs = kTilePixels / kLanes;     ///< segments per tile (most: portable)
 
 /// Backward slot layout: floats per list entry, dL/d(2D quantities) of one Gaussian in one tile.
 enum GradSlot : int {
@@ -59,6 +79,7 @@ struct TileContext {
   int width = 0, height = 0, tiles_x = 0;
   float alpha_max = 0, transmittance_min = 0;
   float background[3] = {0, 0, 0};
+  bool avx2 = false;  // the AVX2 kernel (only where tile_kernel_available(TileKernel::kAvx2))
 };
 
 /// One tile's Gaussians as contiguous arrays (entry order = depth order).
@@ -69,10 +90,6 @@ struct TileGaussians {
   void load(const TileContext& ctx, int tile);
   int size() const { return static_cast<int>(mx.size()); }
 };
-
-/// Per-lane partial sums of one Gaussian in one tile (a local of the tile loop, so the compiler
-/// can keep it in registers across segments).
-using LaneSums = float[kGradSlotSize][kLanes];
 
 /// Per-thread scratch for one tile at a time.
 struct TileScratch {

@@ -12,9 +12,15 @@ namespace {
 constexpr int kSumQdx = kSlotMeanX, kSumQdy = kSlotMeanY, kSumQdxdx = kSlotConicA,
               kSumQdxdy = kSlotConicB, kSumQdydy = kSlotConicC;
 
-/// Walks Gaussian j of the tile back over one segment, adding its gradients to sum.
+/// Per-lane partial sums of one Gaussian in one tile (a local of the tile loop, so the compiler
+/// can keep it in registers across segments).
+template <int L>
+using LaneSums = float[kGradSlotSize][L];
+
+/// Walks Gaussian j of the tile back over one segment of L pixels, adding its gradients to sum.
+template <int L>
 void backward_segment(const TileGaussians& gs, int j, int base, float px0, float dy,
-                      float alpha_max, TileScratch& s, LaneSums& sum) {
+                      float alpha_max, TileScratch& s, LaneSums<L>& sum) {
   const float mx = gs.mx[j], a = gs.a[j], op = gs.op[j], q_max = gs.q_max[j];
   const float b2dy = 2.0f * gs.b[j] * dy, dy2 = dy * dy, cdy2 = gs.c[j] * dy2;
   const float cr = gs.r[j], cg = gs.g[j], cb = gs.bl[j];
@@ -27,7 +33,7 @@ void backward_segment(const TileGaussians& gs, int j, int base, float px0, float
   const float* vd = s.acc[3] + base;
   const float* vo = s.aux[0] + base;
   const int32_t* last = s.last + base;
-  for (int l = 0; l < kLanes; ++l) {
+  for (int l = 0; l < L; ++l) {
     const float dx = (px0 + static_cast<float>(l)) - mx;
     const float q = quad_form(a, b2dy, cdy2, dx);
     const float gauss = exp_nonpositive(-0.5f * q);
@@ -62,14 +68,16 @@ void backward_segment(const TileGaussians& gs, int j, int base, float px0, float
   }
 }
 
-/// Loads the tile's final state and output gradients; returns the largest last contributor.
+/// Loads the tile's final state and output gradients (segments of L pixels); returns the
+/// largest last contributor.
+template <int L>
 int init_tile_pixels(const TileContext& ctx, int x_org, int y_org, const RenderGradInput& in,
                      const RenderOutput& out, TileScratch& s) {
   int max_last = 0;
-  for (int seg = 0; seg < kTileSegs; ++seg) {
+  for (int seg = 0; seg < kTilePixels / L; ++seg) {
     int32_t seg_max = 0;
-    for (int l = 0; l < kLanes; ++l) {
-      const int p = seg * kLanes + l;
+    for (int l = 0; l < L; ++l) {
+      const int p = seg * L + l;
       const int x = x_org + p % kTileSize, y = y_org + p / kTileSize;
       const bool inside = x < ctx.width && y < ctx.height;
       const int i = inside ? y * ctx.width + x : 0;
@@ -91,11 +99,12 @@ int init_tile_pixels(const TileContext& ctx, int x_org, int y_org, const RenderG
 }
 
 /// Sums the lanes (fixed order) into the entry's slot, turning q-moments into 2D gradients.
-void reduce_lanes(const TileGaussians& gs, int j, const LaneSums& sum, float* slot) {
+template <int L>
+void reduce_lanes(const TileGaussians& gs, int j, const LaneSums<L>& sum, float* slot) {
   float total[kGradSlotSize];
   for (int k = 0; k < kGradSlotSize; ++k) {
     float t = 0.0f;
-    for (int l = 0; l < kLanes; ++l) t += sum[k][l];
+    for (int l = 0; l < L; ++l) t += sum[k][l];
     total[k] = t;
   }
   const float a = gs.a[j], b = gs.b[j], c = gs.c[j];
@@ -111,13 +120,13 @@ void reduce_lanes(const TileGaussians& gs, int j, const LaneSums& sum, float* sl
   for (int k = kSlotOpacity; k < kGradSlotSize; ++k) slot[k] = total[k];
 }
 
-}  // namespace
-
-void rasterize_tile_backward(const TileContext& ctx, int tile, const RenderGradInput& grad_in,
-                             const RenderOutput& out, TileScratch& s, float* slots) {
+/// The tile loop, L pixels per segment (rasterize.hpp).
+template <int L>
+void tile_backward(const TileContext& ctx, int tile, const RenderGradInput& grad_in,
+                   const RenderOutput& out, TileScratch& s, float* slots) {
   const int x_org = (tile % ctx.tiles_x) * kTileSize, y_org = (tile / ctx.tiles_x) * kTileSize;
   const int begin = ctx.tile_start[tile], n = ctx.tile_start[tile + 1] - begin;
-  const int max_last = init_tile_pixels(ctx, x_org, y_org, grad_in, out, s);
+  const int max_last = init_tile_pixels<L>(ctx, x_org, y_org, grad_in, out, s);
   for (int j = max_last; j < n; ++j) {
     std::fill_n(slots + static_cast<size_t>(ctx.tile_entry[begin + j]) * kGradSlotSize,
                 kGradSlotSize, 0.0f);
@@ -126,19 +135,50 @@ void rasterize_tile_backward(const TileContext& ctx, int tile, const RenderGradI
   TileGaussians& gs = s.gs;
   gs.load(ctx, tile);
   for (int j = max_last - 1; j >= 0; --j) {
-    alignas(16) LaneSums sum = {};
+    alignas(32) LaneSums<L> sum = {};
     for (int row = gs.y0[j]; row <= gs.y1[j]; ++row) {
       const float dy = static_cast<float>(y_org + row) - gs.my[j];
-      for (int seg = gs.x0[j] / kLanes; seg <= gs.x1[j] / kLanes; ++seg) {
-        const int base = row * kTileSize + seg * kLanes;
-        if (j >= s.seg_count[base / kLanes]) continue;
-        const float px0 = static_cast<float>(x_org + seg * kLanes);
-        backward_segment(gs, j, base, px0, dy, ctx.alpha_max, s, sum);
+      for (int seg = gs.x0[j] / L; seg <= gs.x1[j] / L; ++seg) {
+        const int base = row * kTileSize + seg * L;
+        if (j >= s.seg_count[base / L]) continue;
+        const float px0 = static_cast<float>(x_org + seg * L);
+        backward_segment<L>(gs, j, base, px0, dy, ctx.alpha_max, s, sum);
       }
     }
-    reduce_lanes(gs, j, sum,
-                 slots + static_cast<size_t>(ctx.tile_entry[begin + j]) * kGradSlotSize);
+    reduce_lanes<L>(gs, j, sum,
+                    slots + static_cast<size_t>(ctx.tile_entry[begin + j]) * kGradSlotSize);
   }
+}
+
+SPLATMAP_TILE_FLATTEN void tile_backward_portable(const TileContext& ctx, int tile,
+                                                  const RenderGradInput& grad_in,
+                                                  const RenderOutput& out, TileScratch& s,
+                                                  float* slots) {
+  tile_backward<kLanes>(ctx, tile, grad_in, out, s, slots);
+}
+
+#if SPLATMAP_TILE_AVX2
+// AVX2 encoding, kLanes wide: at kAvx2Lanes the 12 lane sums per pixel group (LaneSums) outgrow
+// the 16 vector registers and it measured slower than the portable kernel (splatmap_bench_raster).
+SPLATMAP_TILE_AVX2_TARGET void tile_backward_avx2(const TileContext& ctx, int tile,
+                                                  const RenderGradInput& grad_in,
+                                                  const RenderOutput& out, TileScratch& s,
+                                                  float* slots) {
+  tile_backward<kLanes>(ctx, tile, grad_in, out, s, slots);
+}
+#endif
+
+}  // namespace
+
+void rasterize_tile_backward(const TileContext& ctx, int tile, const RenderGradInput& grad_in,
+                             const RenderOutput& out, TileScratch& s, float* slots) {
+#if SPLATMAP_TILE_AVX2
+  if (ctx.avx2) {
+    tile_backward_avx2(ctx, tile, grad_in, out, s, slots);
+    return;
+  }
+#endif
+  tile_backward_portable(ctx, tile, grad_in, out, s, slots);
 }
 
 }  // namespace splatmap::raster

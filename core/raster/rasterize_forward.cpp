@@ -18,11 +18,9 @@ inline void prefetch(const void* p) {
 #endif
 }
 
-/// Pixel index inside the tile of lane 0 of segment `seg` in tile row `row`.
-constexpr int seg_base(int row, int seg) { return row * kTileSize + seg * kLanes; }
-
-/// Composites Gaussian j of the tile onto one segment, adding alpha * T to contrib [kLanes];
-/// returns the number of lanes still alive.
+/// Composites Gaussian j of the tile onto one segment of L pixels, adding alpha * T to
+/// contrib [L]; returns the number of lanes still alive.
+template <int L>
 int forward_segment(const TileGaussians& gs, int j, int base, float px0, float dy, float alpha_max,
                     float transmittance_min, TileScratch& s, float* contrib) {
   const float mx = gs.mx[j], a = gs.a[j], op = gs.op[j], q_max = gs.q_max[j];
@@ -38,7 +36,7 @@ int forward_segment(const TileGaussians& gs, int j, int base, float px0, float d
   int32_t* alive = s.alive + base;
   int32_t* last = s.last + base;
   int32_t n_alive = 0;
-  for (int l = 0; l < kLanes; ++l) {
+  for (int l = 0; l < L; ++l) {
     const float dx = (px0 + static_cast<float>(l)) - mx;
     const float q = quad_form(a, b2dy, cdy2, dx);
     const float alpha = std::min(alpha_max, op * exp_nonpositive(-0.5f * q));
@@ -60,13 +58,15 @@ int forward_segment(const TileGaussians& gs, int j, int base, float px0, float d
   return n_alive;
 }
 
-/// Sets up the tile's pixel state; returns the number of segments with a pixel to render.
+/// Sets up the tile's pixel state; returns the number of segments (of L pixels) with a pixel to
+/// render.
+template <int L>
 int init_tile_pixels(const TileContext& ctx, int x_org, int y_org, TileScratch& s) {
   int live_segs = 0;
-  for (int seg = 0; seg < kTileSegs; ++seg) {
+  for (int seg = 0; seg < kTilePixels / L; ++seg) {
     int32_t n = 0;
-    for (int l = 0; l < kLanes; ++l) {
-      const int p = seg * kLanes + l;
+    for (int l = 0; l < L; ++l) {
+      const int p = seg * L + l;
       const int x = x_org + p % kTileSize, y = y_org + p / kTileSize;
       const bool inside = x < ctx.width && y < ctx.height;
       const bool selected =
@@ -133,35 +133,65 @@ void TileGaussians::load(const TileContext& ctx, int tile) {
   }
 }
 
-void rasterize_tile_forward(const TileContext& ctx, int tile, TileScratch& s, RenderOutput& out,
-                            float* contribution) {
+namespace {
+
+/// The tile loop, L pixels per segment (rasterize.hpp).
+template <int L>
+void tile_forward(const TileContext& ctx, int tile, TileScratch& s, RenderOutput& out,
+                  float* contribution) {
   const int x_org = (tile % ctx.tiles_x) * kTileSize, y_org = (tile / ctx.tiles_x) * kTileSize;
   const int begin = ctx.tile_start[tile];
-  int live_segs = init_tile_pixels(ctx, x_org, y_org, s);
+  int live_segs = init_tile_pixels<L>(ctx, x_org, y_org, s);
   TileGaussians& gs = s.gs;
   gs.load(ctx, tile);
   const int n = gs.size();
   int j = 0;
   for (; j < n && live_segs > 0; ++j) {
-    alignas(16) float lane_contrib[kLanes] = {};
+    alignas(32) float lane_contrib[L] = {};
     for (int row = gs.y0[j]; row <= gs.y1[j]; ++row) {
       const float dy = static_cast<float>(y_org + row) - gs.my[j];
-      for (int seg = gs.x0[j] / kLanes; seg <= gs.x1[j] / kLanes; ++seg) {
-        const int base = seg_base(row, seg);
-        int32_t& count = s.seg_count[base / kLanes];
+      for (int seg = gs.x0[j] / L; seg <= gs.x1[j] / L; ++seg) {
+        const int base = row * kTileSize + seg * L;  // pixel of lane 0 in the tile
+        int32_t& count = s.seg_count[base / L];
         if (count == 0) continue;
-        const float px0 = static_cast<float>(x_org + seg * kLanes);
-        count = forward_segment(gs, j, base, px0, dy, ctx.alpha_max, ctx.transmittance_min, s,
-                                lane_contrib);
+        const float px0 = static_cast<float>(x_org + seg * L);
+        count = forward_segment<L>(gs, j, base, px0, dy, ctx.alpha_max, ctx.transmittance_min, s,
+                                   lane_contrib);
         live_segs -= count == 0 ? 1 : 0;
       }
     }
     float sum = 0.0f;
-    for (int l = 0; l < kLanes; ++l) sum += lane_contrib[l];
+    for (int l = 0; l < L; ++l) sum += lane_contrib[l];
     contribution[ctx.tile_entry[begin + j]] = sum;
   }
   for (; j < n; ++j) contribution[ctx.tile_entry[begin + j]] = 0.0f;
   write_tile_pixels(ctx, x_org, y_org, s, out);
+}
+
+// flatten: every call below is inlined, so the AVX2 build's whole loop is AVX2 code.
+SPLATMAP_TILE_FLATTEN void tile_forward_portable(const TileContext& ctx, int tile, TileScratch& s,
+                                                 RenderOutput& out, float* contribution) {
+  tile_forward<kLanes>(ctx, tile, s, out, contribution);
+}
+
+#if SPLATMAP_TILE_AVX2
+SPLATMAP_TILE_AVX2_TARGET void tile_forward_avx2(const TileContext& ctx, int tile, TileScratch& s,
+                                                 RenderOutput& out, float* contribution) {
+  tile_forward<kAvx2Lanes>(ctx, tile, s, out, contribution);
+}
+#endif
+
+}  // namespace
+
+void rasterize_tile_forward(const TileContext& ctx, int tile, TileScratch& s, RenderOutput& out,
+                            float* contribution) {
+#if SPLATMAP_TILE_AVX2
+  if (ctx.avx2) {
+    tile_forward_avx2(ctx, tile, s, out, contribution);
+    return;
+  }
+#endif
+  tile_forward_portable(ctx, tile, s, out, contribution);
 }
 
 }  // namespace splatmap::raster

@@ -8,6 +8,7 @@
 
 #include "core/common/buffers.hpp"
 #include "core/raster/covariance.hpp"
+#include "core/raster/rasterize.hpp"
 #include "core/raster/workspace.hpp"
 
 namespace splatmap::raster {
@@ -170,6 +171,21 @@ void project_and_bin(const GaussianMap& map, const RasterConfig& cfg, RasterWork
 
 }  // namespace
 
+bool tile_kernel_available(TileKernel kernel) {
+  if (kernel != TileKernel::kAvx2) return true;
+#if SPLATMAP_TILE_AVX2
+  static const bool has_avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return has_avx2;
+#else
+  return false;
+#endif
+}
+
+TileKernel resolve_tile_kernel(TileKernel kernel) {
+  if (kernel != TileKernel::kAuto) return kernel;
+  return tile_kernel_available(TileKernel::kAvx2) ? TileKernel::kAvx2 : TileKernel::kPortable;
+}
+
 Status RasterConfig::validate() const {
   if (!(near_m > 0.0f)) return bad("near_m", "> 0", near_m);
   if (!(low_pass_px2 > 0.0f)) return bad("low_pass_px2", "> 0", low_pass_px2);
@@ -179,6 +195,11 @@ Status RasterConfig::validate() const {
   }
   if (!(transmittance_min > 0.0f && transmittance_min < 1.0f)) {
     return bad("transmittance_min", "in (0, 1)", transmittance_min);
+  }
+  if (!tile_kernel_available(kernel)) {
+    return Error{ErrorCode::kInvalidArgument,
+                 "raster.kernel avx2 needs an x86-64 CPU with AVX2 and FMA, which this is not "
+                 "(use auto or portable)"};
   }
   return std::nullopt;
 }
@@ -232,6 +253,7 @@ const RenderOutput& Rasterizer::forward(const GaussianMap& map, const RenderView
   w.num_tiles = ctx.tiles_x * ((height + kTileSize - 1) / kTileSize);
   ctx.alpha_max = config_.alpha_max;
   ctx.transmittance_min = config_.transmittance_min;
+  ctx.avx2 = resolve_tile_kernel(config_.kernel) == TileKernel::kAvx2;
   for (int k = 0; k < 3; ++k) ctx.background[k] = view.background[k];
   resize_output(w.out, width, height, n);
 

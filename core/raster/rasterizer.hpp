@@ -53,12 +53,27 @@ inline constexpr int kTileSize = 16;  ///< tile edge, pixels
 /// Means outside this multiple of the half field of view are clamped in the EWA Jacobian (3DGS).
 inline constexpr float kFrustumClamp = 1.3f;
 
+/// The pixel loops' code path (rasterize.hpp). Both give bit-identical images; the gradient sums
+/// differ only in float rounding (lanes summed in another grouping).
+enum class TileKernel {
+  kAuto,      ///< kAvx2 where the CPU has it, else kPortable
+  kPortable,  ///< 4 pixels at a time, the baseline ISA of the target (SSE2, NEON)
+  kAvx2,      ///< 8 pixels at a time with AVX2 (x86-64 CPUs with AVX2 and FMA only)
+};
+
+/// Whether `kernel` can run here (kAuto and kPortable always can).
+bool tile_kernel_available(TileKernel kernel);
+/// The path kAuto picks here; any other value as given.
+TileKernel resolve_tile_kernel(TileKernel kernel);
+
 struct RasterConfig {
   float near_m = 0.01f;             ///< Gaussians with camera z below this are culled, metres
   float low_pass_px2 = 0.3f;        ///< EWA low-pass: added to the 2D covariance diagonal, px^2
   float alpha_min = 1.0f / 255.0f;  ///< contributions with smaller alpha are skipped
   float alpha_max = 0.99f;          ///< alpha is clamped to at most this
   float transmittance_min = 1e-4f;  ///< stop compositing a pixel below this transmittance
+  TileKernel kernel = TileKernel::kAuto;  ///< pixel loops: auto (avx2 where the CPU has it),
+                                          ///< portable or avx2
 
   /// Checks the fields; the error names the field and its bound.
   Status validate() const;

@@ -57,6 +57,7 @@ mapping:
   window_size: 8                       # keyframes in the sliding window (>= 1)
   max_iterations: 30                   # optimisation iterations per keyframe (>= 0)
   budget_ms: 250.0                     # time budget per keyframe, ms; <= 0 = no limit
+  idle_refine: false                   # mapping on its own thread: while no keyframe waits, keep optimising the window (random keyframes, one iteration at a time, each published)
   pixel_stride: 1                      # optimise on every n-th pixel in x and y (>= 1)
   color_weight: 0.8                    # L1 colour loss weight (GS-SLAM 0.8)
   depth_weight: 0.3                    # L1 depth loss weight (GS-SLAM 0.3), per metre
@@ -130,6 +131,7 @@ raster:
   alpha_min: 0.003921569               # contributions with smaller alpha are skipped
   alpha_max: 0.99                      # alpha is clamped to at most this
   transmittance_min: 1.0e-4            # stop compositing a pixel below this transmittance
+  kernel: auto                         # pixel loops: auto (avx2 where the CPU has it), portable or avx2
 
 tracking_threads: 1                    # threads the service gives the tracking side (>= 1)
 mapping_threads: 1                     # threads the service gives the mapping side (>= 1)

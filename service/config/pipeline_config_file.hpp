@@ -42,6 +42,15 @@ inline constexpr std::array<std::pair<MergeCovariance, std::string_view>, 2> kMe
         {MergeCovariance::kBarycenter, "barycenter"},
     }};
 constexpr const auto& config_enum_names(MergeCovariance) { return kMergeCovarianceNames; }
+inline constexpr std::array<std::pair<raster::TileKernel, std::string_view>, 3> kTileKernelNames = {
+    {
+        {raster::TileKernel::kAuto, "auto"},
+        {raster::TileKernel::kPortable, "portable"},
+        {raster::TileKernel::kAvx2, "avx2"},
+    }};
+namespace raster {  // found by argument-dependent lookup, like the overloads above
+constexpr const auto& config_enum_names(TileKernel) { return kTileKernelNames; }
+}  // namespace raster
 
 /// Fields of the structs that the file does not hold, each with the reason (none today).
 inline constexpr std::array<UnlistedConfigField, 0> kUnlistedConfigFields = {};
@@ -142,6 +151,9 @@ void visit_pipeline_config_fields(C& c, Visitor&& v) {
   v("mapping.max_iterations", c.mapping.max_iterations,
     "optimisation iterations per keyframe (>= 0)");
   v("mapping.budget_ms", c.mapping.budget_ms, "time budget per keyframe, ms; <= 0 = no limit");
+  v("mapping.idle_refine", c.mapping.idle_refine,
+    "mapping on its own thread: while no keyframe waits, keep optimising the window (random "
+    "keyframes, one iteration at a time, each published)");
   v("mapping.pixel_stride", c.mapping.pixel_stride,
     "optimise on every n-th pixel in x and y (>= 1)");
   v("mapping.color_weight", c.mapping.color_weight, "L1 colour loss weight (GS-SLAM 0.8)");
@@ -253,6 +265,8 @@ void visit_pipeline_config_fields(C& c, Visitor&& v) {
   v("raster.alpha_max", c.raster.alpha_max, "alpha is clamped to at most this");
   v("raster.transmittance_min", c.raster.transmittance_min,
     "stop compositing a pixel below this transmittance");
+  v("raster.kernel", c.raster.kernel,
+    "pixel loops: auto (avx2 where the CPU has it), portable or avx2");
   // PipelineConfig, core/pipeline/slam_pipeline.hpp
   v("tracking_threads", c.tracking_threads, "threads the service gives the tracking side (>= 1)");
   v("mapping_threads", c.mapping_threads, "threads the service gives the mapping side (>= 1)");

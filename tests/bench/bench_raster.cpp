@@ -2,7 +2,9 @@
 // scenes, median of repeated runs, plus the double reference renderer's time on the same scene.
 //   splatmap_bench_raster [--quick] [--json] [--runs N] [--reference-rows-stride N]
 // The reference is O(pixels x Gaussians): it renders every N-th pixel row (its pixel subset) and
-// its time is scaled up linearly to the full image.
+// its time is scaled up linearly to the full image. Each row runs with both pixel-loop kernels
+// (raster::TileKernel: portable, and avx2 where the CPU has it); `vs_portable` is the portable
+// kernel's total time over the row's, measured in the same run.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -35,7 +37,9 @@ struct Options {
 
 struct Row {
   int width, height, gaussians, threads;
+  const char* kernel;
   double forward_ms, backward_ms, total_ms, reference_ms;
+  double vs_portable;  // portable total_ms / total_ms
 };
 
 using Clock = std::chrono::steady_clock;
@@ -112,9 +116,12 @@ double reference_ms(const test::RasterScene& scene, int row_stride) {
   return ms_since(t0) * scene.camera.height / rows;
 }
 
-Row measure(const test::RasterScene& scene, int threads, int runs, double ref_ms) {
+Row measure(const test::RasterScene& scene, int threads, raster::TileKernel kernel, int runs,
+            double ref_ms) {
   ThreadPool pool(threads);
-  raster::Rasterizer rasterizer(raster::RasterConfig{}, pool);
+  raster::RasterConfig config;
+  config.kernel = kernel;
+  raster::Rasterizer rasterizer(config, pool);
   const raster::RenderView view{scene.camera, scene.T_c_w, Eigen::Vector3f::Zero()};
   const LossGrad lg = l1_like_grad(scene.camera.width, scene.camera.height);
   const raster::RenderGradInput grad_in{lg.v_color.data(), lg.v_depth.data(), nullptr};
@@ -137,10 +144,12 @@ Row measure(const test::RasterScene& scene, int threads, int runs, double ref_ms
           scene.camera.height,
           static_cast<int>(scene.map.size()),
           threads,
+          kernel == raster::TileKernel::kAvx2 ? "avx2" : "portable",
           median(fwd),
           median(bwd),
           median(total),
-          ref_ms};
+          ref_ms,
+          1.0};
 }
 
 void print_header(const Options& o) {
@@ -156,21 +165,23 @@ void print_header(const Options& o) {
               o.runs, kWarmupRuns);
   std::printf(note, o.row_stride);
   std::printf("; ref/fwd = reference_ms / forward_ms\n");
-  std::printf("%6s %6s %9s %7s %11s %12s %9s %13s %9s\n", "width", "height", "gaussians", "threads",
-              "forward_ms", "backward_ms", "total_ms", "reference_ms", "ref/fwd");
+  std::printf("%6s %6s %9s %7s %9s %11s %12s %9s %12s %13s %9s\n", "width", "height", "gaussians",
+              "threads", "kernel", "forward_ms", "backward_ms", "total_ms", "vs_portable",
+              "reference_ms", "ref/fwd");
 }
 
 void print_row(const Row& r, bool json) {
   if (json) {
     std::printf(
-        "{\"width\": %d, \"height\": %d, \"gaussians\": %d, \"threads\": %d, \"forward_ms\": %.3f, "
-        "\"backward_ms\": %.3f, \"total_ms\": %.3f, \"reference_ms\": %.1f}\n",
-        r.width, r.height, r.gaussians, r.threads, r.forward_ms, r.backward_ms, r.total_ms,
-        r.reference_ms);
+        "{\"width\": %d, \"height\": %d, \"gaussians\": %d, \"threads\": %d, \"kernel\": \"%s\", "
+        "\"forward_ms\": %.3f, \"backward_ms\": %.3f, \"total_ms\": %.3f, \"vs_portable\": %.3f, "
+        "\"reference_ms\": %.1f}\n",
+        r.width, r.height, r.gaussians, r.threads, r.kernel, r.forward_ms, r.backward_ms,
+        r.total_ms, r.vs_portable, r.reference_ms);
   } else {
-    std::printf("%6d %6d %9d %7d %11.2f %12.2f %9.2f %13.1f %9.0f\n", r.width, r.height,
-                r.gaussians, r.threads, r.forward_ms, r.backward_ms, r.total_ms, r.reference_ms,
-                r.reference_ms / r.forward_ms);
+    std::printf("%6d %6d %9d %7d %9s %11.2f %12.2f %9.2f %12.2f %13.1f %9.0f\n", r.width, r.height,
+                r.gaussians, r.threads, r.kernel, r.forward_ms, r.backward_ms, r.total_ms,
+                r.vs_portable, r.reference_ms, r.reference_ms / r.forward_ms);
   }
   std::fflush(stdout);
 }
@@ -200,7 +211,14 @@ int main(int argc, char** argv) {
     const test::RasterScene scene =
         test::make_room_scene(c.gaussians, c.width, c.height, kSceneSeed);
     const double ref = reference_ms(scene, o.row_stride);
-    for (int threads : {1, 2}) print_row(measure(scene, threads, o.runs, ref), o.json);
+    for (int threads : {1, 2}) {
+      const Row portable = measure(scene, threads, raster::TileKernel::kPortable, o.runs, ref);
+      print_row(portable, o.json);
+      if (!raster::tile_kernel_available(raster::TileKernel::kAvx2)) continue;
+      Row avx2 = measure(scene, threads, raster::TileKernel::kAvx2, o.runs, ref);
+      avx2.vs_portable = portable.total_ms / avx2.total_ms;
+      print_row(avx2, o.json);
+    }
   }
   return 0;
 }
