@@ -59,6 +59,9 @@ struct MapperConfig {
   int window_size = 8;           ///< keyframes in the sliding window (>= 1)
   int max_iterations = 30;       ///< optimisation iterations per keyframe (>= 0)
   double budget_ms = 250.0;      ///< time budget per keyframe, ms; <= 0 = no limit
+  bool idle_refine = false;      ///< mapping on its own thread: while no keyframe waits, keep
+                                 ///< optimising the window (random keyframes, one iteration at
+                                 ///< a time, each published)
   int pixel_stride = 1;          ///< optimise on every n-th pixel in x and y (>= 1)
   double color_weight = 0.8;     ///< L1 colour loss weight (GS-SLAM 0.8)
   double depth_weight = 0.3;     ///< L1 depth loss weight (GS-SLAM 0.3), per metre

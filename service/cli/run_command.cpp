@@ -155,6 +155,7 @@ nlohmann::json stats_json(const RunnerStats& s) {
           {"keyframes", s.keyframes},
           {"keyframes_dropped", s.keyframes_dropped},
           {"keyframes_mapped", s.keyframes_mapped},
+          {"idle_iterations", s.idle_iterations},
           {"lost_frames", s.lost_frames},
           {"recoveries", s.recoveries},
           {"new_segments", s.new_segments},

@@ -63,6 +63,12 @@ class BoundedQueue {
     not_full_.notify_all();
   }
 
+  /// Closed and empty: pop() would return nothing.
+  bool drained() const {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    return closed_ && count_ == 0;
+  }
+
   size_t size() const {
     const std::lock_guard<std::mutex> lock(mutex_);
     return count_;

@@ -72,7 +72,21 @@ RunnerStats SlamRunner::run(const std::atomic<bool>& stop, const ResultCallback&
   std::thread mapping;
   if (config_.async_mapping) {
     mapping = std::thread([&] {
-      while (std::optional<Keyframe> kf = keyframes.pop()) map_one(std::move(*kf));
+      const bool idle_refine = pipeline_.config().mapping.idle_refine;
+      for (;;) {
+        std::optional<Keyframe> kf = idle_refine ? keyframes.try_pop() : keyframes.pop();
+        if (!kf && idle_refine && !keyframes.drained()) {
+          const int done = pipeline_.refine(1, 0.0);
+          if (done > 0) {
+            const std::lock_guard<std::mutex> lock(stats_mutex);
+            stats.idle_iterations += done;
+            continue;
+          }
+          kf = keyframes.pop();  // nothing to refine yet (empty window): wait
+        }
+        if (!kf) break;  // closed and drained
+        map_one(std::move(*kf));
+      }
     });
   }
   while (std::optional<FramePtr> frame = frames.pop()) {

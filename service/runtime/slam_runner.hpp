@@ -3,7 +3,9 @@
 //   capture thread:  source.next() -> bounded frame queue (waits when offline; drops the oldest
 //                    frame when the source is live/real-time, so tracking always gets the latest)
 //   calling thread:  tracking (SlamPipeline::track) -> keyframes to the mapping queue
-//   mapping thread:  SlamPipeline::map() per keyframe; publishes maps for tracking
+//   mapping thread:  SlamPipeline::map() per keyframe; publishes maps for tracking; while no
+//                    keyframe waits (mapping.idle_refine), SlamPipeline::refine() one iteration
+//                    at a time, so the thread's idle time goes into the map
 // Frames are recycled through a free list, so steady state does not allocate per frame.
 // With async_mapping off, tracking and mapping run in turn on the calling thread (deterministic).
 
@@ -32,11 +34,12 @@ struct RunnerStats {
   int64_t keyframes = 0;          ///< keyframes selected
   int64_t keyframes_dropped = 0;  ///< keyframes dropped because mapping fell behind
   int64_t keyframes_mapped = 0;
+  int64_t idle_iterations = 0;  ///< optimisation iterations run while no keyframe waited
   int64_t lost_frames = 0;
   int64_t recoveries = 0;
   int64_t new_segments = 0;  ///< map segments started after being lost too long
-  double wall_s = 0.0;   ///< from start to the last keyframe mapped
-  bool stopped = false;  ///< ended by the stop flag rather than by the source
+  double wall_s = 0.0;       ///< from start to the last keyframe mapped
+  bool stopped = false;      ///< ended by the stop flag rather than by the source
 };
 
 /// Counts readable while run() is going (for the daemon's status), summed over run() calls.

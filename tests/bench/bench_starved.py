@@ -92,7 +92,8 @@ def ground_truth(a, work):
 def run_daemon(a, busy, work, gt):
     work.mkdir(parents=True, exist_ok=True)
     config = work / "splatmapd.yaml"
-    config.write_text(daemon_yaml(a.frames, 1 + os.getpid() % 200, work, live=True))
+    config.write_text(daemon_yaml(a.frames, 1 + os.getpid() % 200, work, live=True) +
+                      (f"pipeline:\n  mapping:\n    idle_refine: false\n" if a.no_idle_refine else ""))
     env = {**os.environ,
            "CYCLONEDDS_URI": f"file://{ROOT / 'deploy' / 'cyclonedds' / 'loopback.xml'}"}
     log_path = work / "daemon.log"
@@ -146,6 +147,8 @@ def main():
                    help="competing busy processes of each run")
     p.add_argument("--out", type=Path, help="work dir (default: a temp dir, removed)")
     p.add_argument("--keep", action="store_true", help="keep the work dir (logs, outputs)")
+    p.add_argument("--no-idle-refine", action="store_true",
+                   help="mapping.idle_refine: false (mapping waits while no keyframe is queued)")
     p.add_argument("--timeout", type=float, default=900, help="seconds per process")
     a = p.parse_args()
     a.build = a.build.resolve()

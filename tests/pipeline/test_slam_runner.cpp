@@ -3,8 +3,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <string>
 #include <thread>
 
 #include "drivers/synthetic/synthetic_source.hpp"
@@ -65,6 +67,38 @@ TEST(SlamRunner, AsyncMappingTracksEveryFrameAndMapsKeyframes) {
   EXPECT_EQ(s.keyframes_mapped, s.keyframes);
   EXPECT_EQ(mapped.load(), s.keyframes_mapped);
   EXPECT_FALSE(s.stopped);
+}
+
+TEST(SlamRunner, IdleMappingThreadRefinesTheWindowOnlyWhenAskedTo) {
+  for (const bool idle_refine : {false, true}) {
+    SyntheticSource source = make_source(30);
+    PipelineConfig config = test::fast_pipeline_config();
+    config.mapping.idle_refine = idle_refine;
+    test::PooledPipeline pipeline(config);
+    RunnerConfig rc;
+    rc.async_mapping = true;
+    SlamRunner runner(pipeline, source, rc);
+    std::atomic<bool> stop{false};
+    int lost = 0;
+    int64_t version_at_last_keyframe = 0;
+    int64_t versions_after = 0;  // publications between keyframes (idle refinement)
+    const RunnerStats s = runner.run(stop, [&](const FrameResult& r, const ProcessedFrame&) {
+      lost += r.state == TrackingState::kLost ? 1 : 0;
+      if (r.is_keyframe) version_at_last_keyframe = r.map_version;
+      versions_after = std::max(versions_after, r.map_version - version_at_last_keyframe);
+      std::this_thread::sleep_for(std::chrono::milliseconds(40));  // slow tracking: mapping idles
+    });
+    const std::string what = idle_refine ? "idle_refine" : "no idle_refine";
+    EXPECT_EQ(lost, 0) << what;
+    EXPECT_EQ(s.keyframes_dropped, 0) << what;
+    EXPECT_EQ(s.keyframes_mapped, s.keyframes) << what;  // a waiting keyframe still goes first
+    if (idle_refine) {
+      EXPECT_GT(s.idle_iterations, 10) << what;
+      EXPECT_GT(versions_after, 2) << what;  // each idle iteration reaches tracking
+    } else {
+      EXPECT_EQ(s.idle_iterations, 0) << what;
+    }
+  }
 }
 
 TEST(SlamRunner, LiveSourceDropsFramesWhenTrackingFallsBehind) {
