@@ -3,7 +3,10 @@
 // written from dotted keys, Cyclone DDS on loopback (deploy/cyclonedds/loopback.xml), LCM to a
 // file:// log in the folder (never multicast).
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/file.h>
+#include <unistd.h>
 
 #include <cctype>
 #include <chrono>
@@ -76,9 +79,27 @@ class DaemonTest : public ::testing::Test {
     };
   }
 
-  /// This test process's DDS domain: tests run in parallel must not hear each other's daemons.
-  /// (201..232: the other bus tests use lower domain ids.)
-  static uint32_t domain() { return 201 + static_cast<uint32_t>(getpid()) % 32; }
+  /// This test process's DDS domain: tests run in parallel must not hear each other's daemons
+  /// (they publish on the same topics). One of 201..231 (the other bus tests use lower ids),
+  /// held for the process's life by an exclusive lock on /tmp/splatmap-test-dds-domain-N.lock,
+  /// so two test processes never share one (201 + pid % 32 alone let ctest -j2 pair two
+  /// daemon tests on a domain: poses of one arrived at the other's probe).
+  static uint32_t domain() {
+    static const uint32_t held = [] {
+      constexpr uint32_t kFirst = 201, kCount = 31;
+      const auto start = static_cast<uint32_t>(getpid());
+      for (uint32_t k = 0; k < kCount; ++k) {
+        const uint32_t d = kFirst + (start + k) % kCount;
+        const std::string lock = "/tmp/splatmap-test-dds-domain-" + std::to_string(d) + ".lock";
+        const int fd = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+        if (fd >= 0 && ::flock(fd, LOCK_EX | LOCK_NB) == 0) return d;  // fd stays open: held
+        if (fd >= 0) ::close(fd);
+      }
+      ADD_FAILURE() << "no free DDS test domain in 201..231 (31 daemon tests at once?)";
+      return kFirst + start % kCount;
+    }();
+    return held;
+  }
 
   std::filesystem::path write_config(const Settings& settings, const std::string& name = "c.yaml") {
     const std::filesystem::path path = dir_ / name;
