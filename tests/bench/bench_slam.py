@@ -142,15 +142,22 @@ def make_row(seq, system, out_dir, gt, splatmap, error):
     return row
 
 
-def targets(seq, o3d_ate_cm):  # {metric: (op, bound, label)} for splatmap rows
+def targets(seq, o3d):  # {metric: (op, bound, label)} for splatmap rows; o3d: its row or None
+    """Issue 11's targets. The frames/s target is a ratio to Open3D timed in the same run, so it
+    is only checked when Open3D ran."""
     if seq == SYNTHETIC:
-        return {"ate": ("<=", 0.5, "<=0.5"), "psnr": (">=", 30.0, ">=30")}
-    t = {"psnr": (">=", 24.0, ">=24")} if seq.startswith("tum") else {}
+        return {"ate": ("<=", 0.3, "<=0.3"), "psnr": (">=", 32.0, ">=32")}
+    t = {}
     if "fr1_rpy" in seq:
-        t.update(ate=("<=", 1.5, "<=1.5"), fps=(">=", 10.0, ">=10"))
+        t.update(ate=("<=", 1.5, "<=1.5"), psnr=(">=", 21.0, ">=21"))
+        if o3d is not None and o3d.get("fps"):
+            bound = 2.3 * o3d["fps"]
+            t["fps"] = (">=", bound, f">={bound:.1f}(2.3x o3d)")
     if "7scenes" in seq:
-        ref = o3d_ate_cm if o3d_ate_cm is not None else O3D_REF_7SCENES_CM
-        t["ate"] = ("<", ref, f"<{ref:.2f}(o3d{'' if o3d_ate_cm is not None else ' ref'})")
+        o3d_ate = o3d.get("ate_rmse_cm") if o3d is not None else None
+        ref = o3d_ate if o3d_ate is not None else O3D_REF_7SCENES_CM
+        t["ate"] = ("<=", ref, f"<={ref:.2f}(o3d{'' if o3d_ate is not None else ' ref'})")
+        t["psnr"] = (">=", 21.0, ">=21")
     return t
 
 
@@ -250,9 +257,9 @@ def main():
 
     for r in rows:
         if r["system"] == "splatmap":
-            o3d_ate = next((o.get("ate_rmse_cm") for o in rows if o["system"] == "open3d"
-                            and o["sequence"] == r["sequence"] and not o["error"]), None)
-            check(r, targets(r["sequence"], o3d_ate))
+            o3d = next((o for o in rows if o["system"] == "open3d"
+                        and o["sequence"] == r["sequence"] and not o["error"]), None)
+            check(r, targets(r["sequence"], o3d))
     print()
     print_table(rows)
     args.out.mkdir(parents=True, exist_ok=True)
