@@ -1,6 +1,7 @@
 """Shared by the interop clients: loopback-only DDS by default, the generated types on sys.path,
 and the snapshot layout (3D Gaussian Splatting PLY conventions, see idl/dds/splatmap_msgs.idl)."""
 
+import fcntl
 import hashlib
 import os
 import sys
@@ -18,6 +19,30 @@ def floats_per_gaussian(name: str, sh_degree: int) -> int:
     if name == "sh_rest":
         return 3 * ((sh_degree + 1) ** 2 - 1)
     return fixed[name]
+
+
+_held_domain_files = []  # the lock files of the domains this process holds (kept open)
+
+
+def hold_test_domain() -> int:
+    """A DDS domain in 1..199 that no other test process holds, held (an exclusive flock on
+    /tmp/splatmap-test-dds-domain-N.lock) until this process exits: checks run in parallel by
+    ctest publish on the same topics and must not hear each other's daemons (1 + pid % 200 alone
+    could pair two). 17 and 18 are left to the C++ bus tests; the C++ daemon tests use 201..231."""
+    start = os.getpid()
+    for k in range(199):
+        domain = 1 + (start + k) % 199
+        if domain in (17, 18):
+            continue
+        f = open(f"/tmp/splatmap-test-dds-domain-{domain}.lock", "a")
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.close()
+            continue
+        _held_domain_files.append(f)
+        return domain
+    sys.exit("no free DDS test domain in 1..199")
 
 
 def use_loopback_unless_set() -> None:

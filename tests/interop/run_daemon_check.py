@@ -28,7 +28,7 @@ import threading
 import time
 from pathlib import Path
 
-from interop_common import LOOPBACK_XML, SNAPSHOT_ARRAYS
+from interop_common import LOOPBACK_XML, SNAPSHOT_ARRAYS, hold_test_domain
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]
@@ -316,7 +316,7 @@ def main() -> int:
     work = Path(args.work_dir)
     shutil.rmtree(work, ignore_errors=True)
     work.mkdir(parents=True)
-    domain = 1 + os.getpid() % 200
+    domain = hold_test_domain()
     children: list[Child] = []
 
     def body() -> None:

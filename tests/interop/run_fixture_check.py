@@ -17,7 +17,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from interop_common import LOOPBACK_XML, floats_per_gaussian
+from interop_common import LOOPBACK_XML, floats_per_gaussian, hold_test_domain
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]
@@ -109,7 +109,7 @@ def main() -> int:
     work = Path(args.work_dir)
     shutil.rmtree(work, ignore_errors=True)
     work.mkdir(parents=True)
-    domain = 1 + os.getpid() % 200
+    domain = hold_test_domain()
     errors = check(args, work, domain)
     for e in errors:
         print("FAIL:", e)

@@ -17,7 +17,7 @@ import threading
 import time
 from pathlib import Path
 
-from interop_common import LOOPBACK_XML, add_types_path
+from interop_common import LOOPBACK_XML, add_types_path, hold_test_domain
 from run_daemon_check import Child, Failed, run_check
 
 HERE = Path(__file__).resolve().parent
@@ -134,7 +134,7 @@ def main() -> int:
     work = Path(args.work_dir)
     shutil.rmtree(work, ignore_errors=True)
     work.mkdir(parents=True)
-    domain = 1 + os.getpid() % 200
+    domain = hold_test_domain()
     env = dict(os.environ)
     env.setdefault("CYCLONEDDS_URI", LOOPBACK_XML.as_uri())
     os.environ.setdefault("CYCLONEDDS_URI", LOOPBACK_XML.as_uri())
