@@ -4,10 +4,11 @@
 // (structure of arrays) and pixels are processed kLanes at a time (half a tile row) in loops
 // that GCC auto-vectorises. Two builds of those loops (TileKernel, rasterizer.hpp): the portable
 // one, kLanes at a time for the target's baseline ISA (SSE2 on x86-64, NEON on arm64), and on
-// x86-64 an AVX2 one, kAvx2Lanes at a time, compiled from the same templates with the AVX2
-// target attribute and picked at run time (TileContext::avx2). The per-pixel operations are the
-// same in both (no FP contraction), so images are bit-identical; only the lane sums of the
-// per-Gaussian results are grouped differently. Per-(tile, Gaussian) results go to the slot of that
+// x86-64 an AVX2 one (forward kAvx2Lanes at a time, backward kLanes: see rasterize_backward.cpp),
+// compiled from the same templates with the AVX2 target attribute and picked at run time
+// (TileContext::avx2). The per-pixel operations are the same in both (no FP contraction), so
+// images and gradients are bit-identical; only the forward's per-Gaussian contribution sums are
+// grouped differently. Per-(tile, Gaussian) results go to the slot of that
 // entry, stored Gaussian-major (ctx.tile_entry), so the caller sums each Gaussian's slots
 // contiguously in tile order and nothing depends on the thread count.
 

@@ -53,12 +53,13 @@ inline constexpr int kTileSize = 16;  ///< tile edge, pixels
 /// Means outside this multiple of the half field of view are clamped in the EWA Jacobian (3DGS).
 inline constexpr float kFrustumClamp = 1.3f;
 
-/// The pixel loops' code path (rasterize.hpp). Both give bit-identical images; the gradient sums
-/// differ only in float rounding (lanes summed in another grouping).
+/// The pixel loops' code path (rasterize.hpp). Both give bit-identical images and gradients; only
+/// the per-Gaussian contribution statistic differs, in float rounding (lanes summed in another
+/// grouping).
 enum class TileKernel {
   kAuto,      ///< kAvx2 where the CPU has it, else kPortable
   kPortable,  ///< 4 pixels at a time, the baseline ISA of the target (SSE2, NEON)
-  kAvx2,      ///< 8 pixels at a time with AVX2 (x86-64 CPUs with AVX2 and FMA only)
+  kAvx2,      ///< AVX2, forward 8 pixels at a time (x86-64 CPUs with AVX2 and FMA only)
 };
 
 /// Whether `kernel` can run here (kAuto and kPortable always can).

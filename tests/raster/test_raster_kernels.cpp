@@ -1,7 +1,9 @@
 // The two builds of the pixel loops (raster::TileKernel): the AVX2 kernel renders the same images
-// as the portable one, bit for bit, and its gradients agree to float rounding (the lane sums are
-// grouped differently). The other raster tests run the kernel kAuto picks (AVX2 on an AVX2
-// machine), so they check that one against the reference; this test ties the portable one to it.
+// as the portable one, bit for bit; the contribution statistic agrees to float rounding (its lane
+// sums are grouped differently) and so must the gradients (bit-identical today: the AVX2
+// backward runs 4 lanes, but the test allows a regrouping). The other raster tests run the kernel
+// kAuto picks (AVX2 on an AVX2 machine), so they check that one against the reference; this test
+// ties the portable one to it.
 #include <gtest/gtest.h>
 
 #include <algorithm>
