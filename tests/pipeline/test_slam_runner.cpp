@@ -38,20 +38,27 @@ class FlakySource : public FrameSource {
   int n_ = 0;
 };
 
-TEST(SlamRunner, AsyncMappingTracksEveryFrameAndMapsKeyframes) {
-  SyntheticSource source = make_source(30);
-  PipelineConfig config = test::fast_pipeline_config();
-  config.tracking_threads = 1;
-  config.mapping_threads = 1;
+/// Runs `frames` synthetic frames through a SlamRunner with mapping on its own thread.
+RunnerStats run_async(const PipelineConfig& config, int frames,
+                      const SlamRunner::ResultCallback& on_result,
+                      const SlamRunner::MappingCallback& on_mapped = {}) {
+  SyntheticSource source = make_source(frames);
   test::PooledPipeline pipeline(config);
   RunnerConfig rc;
   rc.async_mapping = true;
   SlamRunner runner(pipeline, source, rc);
   std::atomic<bool> stop{false};
+  return runner.run(stop, on_result, on_mapped);
+}
+
+TEST(SlamRunner, AsyncMappingTracksEveryFrameAndMapsKeyframes) {
+  PipelineConfig config = test::fast_pipeline_config();
+  config.tracking_threads = 1;
+  config.mapping_threads = 1;
   int lost = 0;
   std::atomic<int> mapped{0};
-  const RunnerStats s = runner.run(
-      stop,
+  const RunnerStats s = run_async(
+      config, 30,
       [&](const FrameResult& r, const ProcessedFrame&) {
         lost += r.state == TrackingState::kLost ? 1 : 0;
       },
@@ -71,18 +78,12 @@ TEST(SlamRunner, AsyncMappingTracksEveryFrameAndMapsKeyframes) {
 
 TEST(SlamRunner, IdleMappingThreadRefinesTheWindowOnlyWhenAskedTo) {
   for (const bool idle_refine : {false, true}) {
-    SyntheticSource source = make_source(30);
     PipelineConfig config = test::fast_pipeline_config();
     config.mapping.idle_refine = idle_refine;
-    test::PooledPipeline pipeline(config);
-    RunnerConfig rc;
-    rc.async_mapping = true;
-    SlamRunner runner(pipeline, source, rc);
-    std::atomic<bool> stop{false};
     int lost = 0;
     int64_t version_at_last_keyframe = 0;
     int64_t versions_after = 0;  // publications between keyframes (idle refinement)
-    const RunnerStats s = runner.run(stop, [&](const FrameResult& r, const ProcessedFrame&) {
+    const RunnerStats s = run_async(config, 30, [&](const FrameResult& r, const ProcessedFrame&) {
       lost += r.state == TrackingState::kLost ? 1 : 0;
       if (r.is_keyframe) version_at_last_keyframe = r.map_version;
       versions_after = std::max(versions_after, r.map_version - version_at_last_keyframe);
