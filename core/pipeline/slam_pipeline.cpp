@@ -70,6 +70,7 @@ FrameResult SlamPipeline::track(const RgbdFrame& frame) {
     if (!initialised_) {
       initialised_ = true;
       tracker_.reset(SE3::identity(), frame.t_s);
+      oracle_origin_ = frame.T_w_c_gt;
       begin_segment(0, SE3::identity(), nullptr);
       out.is_keyframe = true;
       out.keyframe_id = pending_->id;
@@ -98,6 +99,11 @@ FrameResult SlamPipeline::track(const RgbdFrame& frame) {
     const std::lock_guard<std::mutex> lock(map_mutex_);
     out.map_version = map_version_;
   }
+  SE3 T_w_map = out.T_w_c;  // where keyframes are posed: tracking's, or the truth (oracle)
+  if (oracle_poses_ && oracle_origin_ && frame.T_w_c_gt && tracked.state != TrackingState::kLost) {
+    T_w_map = oracle_origin_->inverse() * *frame.T_w_c_gt;
+    tracker_.correct_last_pose(T_w_map);
+  }
   if (tracked.state == TrackingState::kLost) {
     handle_lost(map, out);
   } else if (tracked.state == TrackingState::kRecovered) {
@@ -108,10 +114,10 @@ FrameResult SlamPipeline::track(const RgbdFrame& frame) {
   const bool urgent = out.quality.overlap < config_.keyframes.urgent_overlap &&
                       keyframes_started_.load() == next_keyframe_id_;
   if (!out.is_keyframe && out.state != TrackingState::kLost && (mapping_idle || urgent) &&
-      selector_.select(out.T_w_c, out.quality)) {
+      selector_.select(T_w_map, out.quality)) {
     if (!mapping_idle) keyframe_waiting_.store(true);
-    keyframe_poses_.push_back(out.T_w_c);
-    pending_ = make_keyframe(out.T_w_c);
+    keyframe_poses_.push_back(T_w_map);
+    pending_ = make_keyframe(T_w_map);
     out.is_keyframe = true;
   }
   if (out.is_keyframe) out.keyframe_id = pending_->id;  // this frame's (also from handle_lost)

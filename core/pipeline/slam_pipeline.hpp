@@ -128,6 +128,14 @@ class SlamPipeline {
   /// track() then, for a keyframe, map(); timings.map_ms says how long mapping took.
   FrameResult process(const RgbdFrame& frame);
 
+  /// Diagnostic (call before the first track()): maps at ground-truth poses. Each frame is still
+  /// tracked from the prediction and reported with its tracked pose, but the tracker's history,
+  /// keyframe selection and keyframes then take the frame's ground truth (relative to the first
+  /// frame's), so the map is posed correctly and each reported pose carries only that frame's
+  /// tracking error: ATE then measures the tracker against a correct map, without drift.
+  /// Frames without ground truth (or lost ones) are handled as usual.
+  void set_oracle_poses(bool on) { oracle_poses_ = on; }
+
   /// The latest published map (thread-safe); null before the first keyframe is mapped.
   /// `version`, if given, receives its publication count (0 = none yet).
   std::shared_ptr<const GaussianMap> map_snapshot(int64_t* version = nullptr) const;
@@ -172,6 +180,8 @@ class SlamPipeline {
   std::optional<Keyframe> pending_;
   int64_t next_keyframe_id_ = 0;
   bool initialised_ = false;
+  bool oracle_poses_ = false;                  // set_oracle_poses
+  std::optional<SE3> oracle_origin_;           // ground truth of the first frame (identity pose)
   std::atomic<int64_t> keyframes_started_{0};  // last keyframe id map() began + 1
   std::atomic<int64_t> keyframes_mapped_{0};   // last keyframe id map() finished + 1
   std::atomic<bool> keyframe_waiting_{false};  // interrupts the mapper's optimisation

@@ -35,9 +35,12 @@ void make_model_frame(const raster::RenderOutput& render, const PinholeCamera& c
     float* depth_out = out.depth_m.ptr<float>(y);
     float* alpha_out = out.alpha.ptr<float>(y);
     for (int x = 0; x < w; ++x) {
-      gray_out[x] = kLumaR * color[3 * x] + kLumaG * color[3 * x + 1] + kLumaB * color[3 * x + 2];
       const float o = alpha[x];
-      depth_out[x] = (o >= min_alpha && o > 0.0f) ? depth[x] / o : 0.0f;
+      const bool covered = o >= min_alpha && o > 0.0f;
+      const float luma =
+          kLumaR * color[3 * x] + kLumaG * color[3 * x + 1] + kLumaB * color[3 * x + 2];
+      gray_out[x] = covered ? luma / o : luma;
+      depth_out[x] = covered ? depth[x] / o : 0.0f;
       alpha_out[x] = o;
     }
   }

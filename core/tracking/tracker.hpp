@@ -94,6 +94,10 @@ class Tracker {
   /// Starts (or restarts) at pose T_w_c at time t_s with zero velocity.
   void reset(const SE3& T_w_c, double t_s);
 
+  /// Replaces the last accepted pose (kept velocity: from the one before to T_w_c). For
+  /// SlamPipeline::set_oracle_poses, which corrects each tracked pose to the ground truth.
+  void correct_last_pose(const SE3& T_w_c) { T_w_prev_ = T_w_c; }
+
   /// Tracks `frame` against `map`. `keyframe_poses` (T_w_c) are the recovery candidates.
   TrackingResult track(const ProcessedFrame& frame, const GaussianMap& map,
                        std::span<const SE3> keyframe_poses);

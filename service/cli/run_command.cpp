@@ -14,7 +14,9 @@
 #include <csignal>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <numeric>
+#include <optional>
 
 #include "core/eval/image_metrics.hpp"
 #include "core/pipeline/slam_pipeline.hpp"
@@ -42,10 +44,11 @@ struct RunOptions {
   std::filesystem::path out_dir = "out/run";
   int64_t max_frames = -1;
   bool sync_mapping = false;
-  int eval_every = 5;       // render-quality sample every n-th frame from n/2, plus every
-                            // keyframe (0 = off)
-  int final_refine = 0;     // extra mapping iterations over the window at the end
-  double progress_s = 5.0;  // progress line period, seconds (0 = off)
+  bool oracle_poses = false;  // map at the ground truth (SlamPipeline::set_oracle_poses)
+  int eval_every = 5;         // render-quality sample every n-th frame from n/2, plus every
+                              // keyframe (0 = off)
+  int final_refine = 0;       // extra mapping iterations over the window at the end
+  double progress_s = 5.0;    // progress line period, seconds (0 = off)
 };
 
 /// Everything the callbacks collect while the pipeline runs.
@@ -71,7 +74,25 @@ struct RunLog {
   double peak_prior_masked = 0.0, peak_geometric_dynamic = 0.0;  // the largest of one frame
   double cumulative_gaussians = 0.0;  // sum over frames of the tracked map's size
   std::vector<StateMark> states;      // report.png
+  // --oracle-poses: each tracked pose against the truth, in the camera frame (tracking side).
+  std::optional<SE3> gt_origin;  // the first frame's ground truth (its pose is the identity)
+  Eigen::Vector3d oracle_error_sum = Eigen::Vector3d::Zero(), oracle_error_sq = oracle_error_sum;
+  double oracle_rotation_sum_rad = 0.0;
+  int64_t oracle_frames = 0;
 };
+
+/// summary.json's "oracle_poses": the tracker's mean (bias) and RMS error per camera axis, mm,
+/// and mean rotation error, degrees, against a map posed at the ground truth.
+nlohmann::json oracle_json(const RunLog& log) {
+  if (log.oracle_frames == 0) return nullptr;
+  const double n = static_cast<double>(log.oracle_frames);
+  const Eigen::Vector3d mean = 1e3 * log.oracle_error_sum / n;
+  const Eigen::Vector3d rms = 1e3 * (log.oracle_error_sq / n).cwiseSqrt();
+  return {{"frames", log.oracle_frames},
+          {"mean_error_mm", {mean.x(), mean.y(), mean.z()}},
+          {"rms_error_mm", {rms.x(), rms.y(), rms.z()}},
+          {"mean_rotation_error_deg", log.oracle_rotation_sum_rad / n * 180.0 / std::numbers::pi}};
+}
 
 double mean_of(const std::vector<double>& v) {
   return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
@@ -181,6 +202,15 @@ SlamRunner::ResultCallback make_result_callback(const RunOptions& o, RunLog& log
       log.estimate.push_back({r.t_s, r.T_w_c});
     }
     if (f.T_w_c_gt) log.ground_truth.push_back({r.t_s, *f.T_w_c_gt});
+    if (f.T_w_c_gt && !log.gt_origin) log.gt_origin = f.T_w_c_gt;
+    if (o.oracle_poses && f.T_w_c_gt && r.state != TrackingState::kLost &&
+        r.state != TrackingState::kInitializing) {
+      const SE3 e = (log.gt_origin->inverse() * *f.T_w_c_gt).inverse() * r.T_w_c;
+      log.oracle_error_sum += e.translation();
+      log.oracle_error_sq += e.translation().cwiseAbs2();
+      log.oracle_rotation_sum_rad += e.angle();
+      ++log.oracle_frames;
+    }
     log.track_ms.push_back(r.timings.track_ms);
     log.prepare_ms.push_back(r.timings.prepare_ms);
     log.render_ms.push_back(r.timings.render_ms);
@@ -328,8 +358,13 @@ int run_slam(const RunOptions& o) {
   spdlog::info("run: {} ({}x{}) processed at width {}, mapping {}, output {}", src.info().name,
                src.info().camera.width, src.info().camera.height, config->processing.width,
                o.sync_mapping ? "in turn" : "on its own thread", o.out_dir.string());
+  if (o.oracle_poses && !src.info().has_ground_truth) {
+    spdlog::error("--oracle-poses: source {} has no ground truth", src.info().name);
+    return 2;
+  }
   PipelinePools pools(*config);
   SlamPipeline pipeline(*config, pools.executors(), std::move(prior.value()));
+  pipeline.set_oracle_poses(o.oracle_poses);
   RunnerConfig runner_config;
   runner_config.async_mapping = !o.sync_mapping;
   runner_config.drop_frames = o.source.pacing.real_time;
@@ -368,6 +403,7 @@ int run_slam(const RunOptions& o) {
                                         pipeline.last_frame(), refine_s, quality);
   add_budget_json(*config, log, final_map, summary);
   summary["masking"] = masking_json(*config, log);
+  summary["oracle_poses"] = oracle_json(log);
   if (o.source.spec == "synthetic" && o.source.synthetic.moving_object) {
     summary["masking"]["ghost"] =
         ghost_residue_json(final_map, log.samples, o.source.synthetic, config->processing.width,
@@ -388,6 +424,15 @@ int run_slam(const RunOptions& o) {
       quality["psnr_db"]["all"].is_null()
           ? "n/a"
           : fmt::format("{:.2f}", quality["psnr_db"]["all"].get<double>()));
+  if (const auto& oracle = summary["oracle_poses"]; !oracle.is_null()) {
+    const auto& m = oracle["mean_error_mm"];
+    const auto& q = oracle["rms_error_mm"];
+    spdlog::info(
+        "oracle poses (mapped at the ground truth): tracking error per frame, camera x/y/z, mean "
+        "{:.3f} / {:.3f} / {:.3f} mm, RMS {:.3f} / {:.3f} / {:.3f} mm, rotation {:.4f} deg",
+        m[0].get<double>(), m[1].get<double>(), m[2].get<double>(), q[0].get<double>(),
+        q[1].get<double>(), q[2].get<double>(), oracle["mean_rotation_error_deg"].get<double>());
+  }
   const auto& ghost = summary["masking"]["ghost"];
   if (!ghost.is_null() && !ghost["ghost_residue"].is_null()) {
     spdlog::info("moving person: ghost residue {:.2f} % of its pixels (elsewhere {:.2f} % differ)",
@@ -413,6 +458,9 @@ void register_run_command(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   cmd->add_flag("--sync-mapping", opts->sync_mapping,
                 "Map each keyframe before tracking the next frame (deterministic)");
+  cmd->add_flag("--oracle-poses", opts->oracle_poses,
+                "Diagnostic: map at the source's ground-truth poses; the trajectory keeps each "
+                "frame's tracked pose, so ATE is tracking error against a correct map");
   cmd->add_option("--eval-every", opts->eval_every,
                   "Render quality on every n-th frame (from n/2) and every keyframe (0: off)")
       ->check(CLI::NonNegativeNumber)

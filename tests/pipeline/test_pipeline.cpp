@@ -4,6 +4,9 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <optional>
+#include <tuple>
+#include <vector>
 
 #include "core/eval/ate.hpp"
 #include "core/pipeline/slam_pipeline.hpp"
@@ -131,6 +134,50 @@ TEST(Pipeline, KeyframePosesAreTheOnesMappingRefined) {
   const auto [moved_on, kept_on] = run(3e-4);
   EXPECT_GE(kept_on, 5);
   EXPECT_EQ(moved_on, kept_on - 1);  // all but the first
+}
+
+// --oracle-poses (SlamPipeline::set_oracle_poses): keyframes are posed at the ground truth
+// relative to the first frame, while each frame still reports the pose tracking found from the
+// true history. Off, the keyframes carry tracking's poses, which are never exactly the truth.
+TEST(Pipeline, OraclePosesMapAtTheGroundTruthAndReportTheTrackedPose) {
+  auto run = [](bool oracle) {
+    PipelineConfig config = test::fast_pipeline_config();
+    config.mapping.window_size = 3;
+    SyntheticSource source = make_source(30);
+    test::PooledPipeline pipeline(config);
+    pipeline.set_oracle_poses(oracle);
+    RgbdFrame frame;
+    std::optional<SE3> origin;
+    std::vector<std::pair<int64_t, SE3>> keyframe_truth;  // (id, relative ground truth)
+    double max_tracked_error_m = 0.0, min_tracked_error_m = 1e9;
+    while (source.next(frame).status == ReadStatus::kFrame) {
+      if (!origin) origin = frame.T_w_c_gt;
+      const SE3 truth = origin->inverse() * *frame.T_w_c_gt;
+      const FrameResult r = pipeline.process(frame);
+      EXPECT_NE(r.state, TrackingState::kLost) << "frame " << r.index;
+      if (r.is_keyframe) keyframe_truth.emplace_back(r.keyframe_id, truth);
+      if (r.state != TrackingState::kTracking) continue;
+      const double e = (truth.inverse() * r.T_w_c).translation().norm();
+      max_tracked_error_m = std::max(max_tracked_error_m, e);
+      min_tracked_error_m = std::min(min_tracked_error_m, e);
+    }
+    double max_keyframe_error = 0.0;
+    int window = 0;
+    for (const auto& [id, truth] : keyframe_truth) {
+      const std::optional<SE3> T = pipeline.keyframe_pose(id);
+      if (!T) continue;  // left the window
+      ++window;
+      max_keyframe_error = std::max(max_keyframe_error, (truth.inverse() * *T).log().norm());
+    }
+    EXPECT_EQ(window, 3);
+    return std::make_tuple(max_keyframe_error, min_tracked_error_m, max_tracked_error_m);
+  };
+  const auto [kf_on, min_on, max_on] = run(true);
+  EXPECT_LT(kf_on, 1e-9) << "keyframes not posed at the ground truth";
+  EXPECT_GT(min_on, 0.0) << "the reported pose is the truth, not tracking's";
+  EXPECT_LT(max_on, 0.005) << "tracking from the true history is off by more than 5 mm";
+  const auto [kf_off, min_off, max_off] = run(false);
+  EXPECT_GT(kf_off, 1e-6) << "without the oracle, keyframes carry tracking's poses";
 }
 
 TEST(Pipeline, FirstFrameInitialisesAtIdentity) {

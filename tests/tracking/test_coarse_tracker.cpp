@@ -120,8 +120,11 @@ TEST(ModelFrame, GrayDepthAndAlphaFromRender) {
   make_model_frame(render, camera, SE3::identity(), 0.5f, out);
   ASSERT_EQ(out.gray.cols, 3);
   EXPECT_FLOAT_EQ(out.gray.at<float>(0, 0), 0.299f);
-  EXPECT_FLOAT_EQ(out.gray.at<float>(0, 1), 0.299f * 0.2f + 0.587f * 0.4f + 0.114f * 0.6f);
-  EXPECT_FLOAT_EQ(out.gray.at<float>(0, 2), 0.114f);
+  // Colour is composited over black: where the map covers the pixel (opacity >= min_alpha) the
+  // intensity is that of the covered part, C / O, so a half-covered map edge is not darker.
+  EXPECT_FLOAT_EQ(out.gray.at<float>(0, 1),
+                  (0.299f * 0.2f + 0.587f * 0.4f + 0.114f * 0.6f) / 0.5f);
+  EXPECT_FLOAT_EQ(out.gray.at<float>(0, 2), 0.114f);  // a hole: as rendered (unused)
   EXPECT_FLOAT_EQ(out.depth_m.at<float>(0, 0), 1.0f);
   EXPECT_FLOAT_EQ(out.depth_m.at<float>(0, 1), 1.6f);  // 0.8 / 0.5, at the threshold
   EXPECT_EQ(out.depth_m.at<float>(0, 2), 0.0f);        // opacity below min_alpha
