@@ -7,7 +7,7 @@
 Both use the default threading (capture thread, tracking, mapping on its own thread), offline
 pacing (source.pacing.real_time false) and no frame dropping (runner.drop_frames false), and
 the default pipeline config (no pipeline file for either). The daemon publishes on Cyclone DDS
-(loopback only, deploy/cyclonedds/loopback.xml, domain 1 + pid % 200, no subscriber) and on LCM
+(loopback only, deploy/cyclonedds/loopback.xml, a DDS domain held by flock as the interop checks do, no subscriber) and on LCM
 to a file:// log, with its default publish/snapshot periods and snapshots in a temp dir. Runs
 alternate: bare, daemon, bare, daemon, ...
 
@@ -37,6 +37,9 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "interop"))
+from interop_common import hold_test_domain  # noqa: E402  (tests/interop)
 
 ROOT = Path(__file__).resolve().parents[2]
 TARGET_OVERHEAD = 0.05  # issue 5: daemon overhead versus the bare pipeline run <= 5 % frames/s
@@ -203,7 +206,7 @@ def main():
     a.build = a.build.resolve()
     work, temp = open_work_dir(a.out, "bench_daemon")
     config = work / "splatmapd.yaml"
-    config.write_text(daemon_yaml(a.frames, 1 + os.getpid() % 200, work))
+    config.write_text(daemon_yaml(a.frames, hold_test_domain(), work))
     load0 = os.getloadavg()
     rows = []
     for rep in range(a.reps):

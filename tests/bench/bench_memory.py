@@ -28,7 +28,7 @@ import sys
 import time
 from pathlib import Path
 
-from bench_daemon import ROOT, close_work_dir, log_time, open_work_dir
+from bench_daemon import ROOT, close_work_dir, hold_test_domain, log_time, open_work_dir
 
 TARGET_MB = 300.0  # issue 15: peak RSS at 640x480 input with a 100k cap <= 300 MB
 CASES = {
@@ -66,7 +66,7 @@ logging:
 
 def run_case(a, case, rep, work):
     cfg = work / f"{case}_{rep}.yaml"
-    cfg.write_text(config_yaml(case, work / f"{case}_{rep}", 1 + (os.getpid() + rep) % 200))
+    cfg.write_text(config_yaml(case, work / f"{case}_{rep}", hold_test_domain()))
     (work / f"{case}_{rep}").mkdir(exist_ok=True)
     env = {**os.environ,
            "CYCLONEDDS_URI": f"file://{ROOT / 'deploy' / 'cyclonedds' / 'loopback.xml'}"}

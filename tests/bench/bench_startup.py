@@ -25,7 +25,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from bench_daemon import log_time  # same directory
+from bench_daemon import hold_test_domain, log_time  # same directory
 
 ROOT = Path(__file__).resolve().parents[2]
 LCM_SYNC = 0xEDA1DA01
@@ -51,7 +51,7 @@ def one_run(a, rep, work):
   spec: "synthetic"
 bus:
   dds:
-    domain_id: {1 + (os.getpid() + rep) % 200}
+    domain_id: {hold_test_domain()}
   lcm:
     url: "file://{d / 'bus.lcmlog'}?mode=w"
 snapshots:

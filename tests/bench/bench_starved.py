@@ -8,7 +8,7 @@ and 2 competing busy processes; reports the tracked fraction, ATE, drops and fra
 Each run starts N busy processes (`python -c "while True: pass"`, default priority), then the
 daemon with the shipped defaults except what makes it a benchmark: source.spec synthetic with
 source.synthetic.num_frames frames, on_source_end exit, Cyclone DDS on loopback only
-(deploy/cyclonedds/loopback.xml, domain 1 + pid % 200), LCM to a file:// log, snapshots in a
+(deploy/cyclonedds/loopback.xml, a DDS domain held by flock), LCM to a file:// log, snapshots in a
 temp state dir, console log. No pipeline, pacing or runner key is set, so it runs live-like:
 paced at the source timestamps (30 Hz), the capture queue dropping the oldest frame when
 tracking falls behind, mapping on its own thread. The busy processes are killed after the run.
@@ -38,8 +38,8 @@ import sys
 import time
 from pathlib import Path
 
-from bench_daemon import (close_work_dir, cpu_children, daemon_yaml, log_time,  # same directory
-                          open_work_dir)
+from bench_daemon import (close_work_dir, cpu_children, daemon_yaml, hold_test_domain,  # same dir
+                          log_time, open_work_dir)
 
 ROOT = Path(__file__).resolve().parents[2]
 TARGET_FRACTION = 0.95
@@ -92,7 +92,7 @@ def ground_truth(a, work):
 def run_daemon(a, busy, work, gt):
     work.mkdir(parents=True, exist_ok=True)
     config = work / "splatmapd.yaml"
-    config.write_text(daemon_yaml(a.frames, 1 + os.getpid() % 200, work, live=True) +
+    config.write_text(daemon_yaml(a.frames, hold_test_domain(), work, live=True) +
                       (f"pipeline:\n  mapping:\n    idle_refine: false\n" if a.no_idle_refine else ""))
     env = {**os.environ,
            "CYCLONEDDS_URI": f"file://{ROOT / 'deploy' / 'cyclonedds' / 'loopback.xml'}"}

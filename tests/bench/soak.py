@@ -31,6 +31,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 INTEROP = ROOT / "tests" / "interop"
 sys.path.insert(0, str(INTEROP))
+from interop_common import hold_test_domain  # noqa: E402
 SNAPSHOT_PERIOD_S = 60
 
 
@@ -166,7 +167,7 @@ def main() -> int:
     work = Path(a.out)
     subprocess.run(["rm", "-rf", str(work)], check=True)
     work.mkdir(parents=True)
-    domain = 1 + os.getpid() % 200
+    domain = hold_test_domain()
     daemon_log = (work / "daemon.log").open("w")
     daemon = subprocess.Popen([str(Path(a.build) / "service" / "splatmapd"), "--config",
                                str(write_config(work, domain))], stdout=daemon_log,

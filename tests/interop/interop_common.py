@@ -21,14 +21,17 @@ def floats_per_gaussian(name: str, sh_degree: int) -> int:
     return fixed[name]
 
 
-_held_domain_files = []  # the lock files of the domains this process holds (kept open)
+_held_domain = []  # (domain, its open lock file) once this process holds one
 
 
 def hold_test_domain() -> int:
     """A DDS domain in 1..199 that no other test process holds, held (an exclusive flock on
     /tmp/splatmap-test-dds-domain-N.lock) until this process exits: checks run in parallel by
     ctest publish on the same topics and must not hear each other's daemons (1 + pid % 200 alone
-    could pair two). 17 and 18 are left to the C++ bus tests; the C++ daemon tests use 201..231."""
+    could pair two). 17 and 18 are left to the C++ bus tests; the C++ daemon tests use 201..231.
+    Later calls return the same domain."""
+    if _held_domain:
+        return _held_domain[0][0]
     start = os.getpid()
     for k in range(199):
         domain = 1 + (start + k) % 199
@@ -40,7 +43,7 @@ def hold_test_domain() -> int:
         except OSError:
             f.close()
             continue
-        _held_domain_files.append(f)
+        _held_domain.append((domain, f))
         return domain
     sys.exit("no free DDS test domain in 1..199")
 
