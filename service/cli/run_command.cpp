@@ -14,7 +14,6 @@
 #include <csignal>
 #include <filesystem>
 #include <nlohmann/json.hpp>
-#include <numbers>
 #include <numeric>
 #include <optional>
 
@@ -74,25 +73,8 @@ struct RunLog {
   double peak_prior_masked = 0.0, peak_geometric_dynamic = 0.0;  // the largest of one frame
   double cumulative_gaussians = 0.0;  // sum over frames of the tracked map's size
   std::vector<StateMark> states;      // report.png
-  // --oracle-poses: each tracked pose against the truth, in the camera frame (tracking side).
-  std::optional<SE3> gt_origin;  // the first frame's ground truth (its pose is the identity)
-  Eigen::Vector3d oracle_error_sum = Eigen::Vector3d::Zero(), oracle_error_sq = oracle_error_sum;
-  double oracle_rotation_sum_rad = 0.0;
-  int64_t oracle_frames = 0;
+  OracleErrors oracle;                // --oracle-poses (tracking side)
 };
-
-/// summary.json's "oracle_poses": the tracker's mean (bias) and RMS error per camera axis, mm,
-/// and mean rotation error, degrees, against a map posed at the ground truth.
-nlohmann::json oracle_json(const RunLog& log) {
-  if (log.oracle_frames == 0) return nullptr;
-  const double n = static_cast<double>(log.oracle_frames);
-  const Eigen::Vector3d mean = 1e3 * log.oracle_error_sum / n;
-  const Eigen::Vector3d rms = 1e3 * (log.oracle_error_sq / n).cwiseSqrt();
-  return {{"frames", log.oracle_frames},
-          {"mean_error_mm", {mean.x(), mean.y(), mean.z()}},
-          {"rms_error_mm", {rms.x(), rms.y(), rms.z()}},
-          {"mean_rotation_error_deg", log.oracle_rotation_sum_rad / n * 180.0 / std::numbers::pi}};
-}
 
 double mean_of(const std::vector<double>& v) {
   return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
@@ -202,14 +184,10 @@ SlamRunner::ResultCallback make_result_callback(const RunOptions& o, RunLog& log
       log.estimate.push_back({r.t_s, r.T_w_c});
     }
     if (f.T_w_c_gt) log.ground_truth.push_back({r.t_s, *f.T_w_c_gt});
-    if (f.T_w_c_gt && !log.gt_origin) log.gt_origin = f.T_w_c_gt;
-    if (o.oracle_poses && f.T_w_c_gt && r.state != TrackingState::kLost &&
-        r.state != TrackingState::kInitializing) {
-      const SE3 e = (log.gt_origin->inverse() * *f.T_w_c_gt).inverse() * r.T_w_c;
-      log.oracle_error_sum += e.translation();
-      log.oracle_error_sq += e.translation().cwiseAbs2();
-      log.oracle_rotation_sum_rad += e.angle();
-      ++log.oracle_frames;
+    if (o.oracle_poses && f.T_w_c_gt) {
+      const bool tracked =
+          r.state != TrackingState::kLost && r.state != TrackingState::kInitializing;
+      log.oracle.add(*f.T_w_c_gt, tracked ? std::optional<SE3>(r.T_w_c) : std::nullopt);
     }
     log.track_ms.push_back(r.timings.track_ms);
     log.prepare_ms.push_back(r.timings.prepare_ms);
@@ -403,7 +381,7 @@ int run_slam(const RunOptions& o) {
                                         pipeline.last_frame(), refine_s, quality);
   add_budget_json(*config, log, final_map, summary);
   summary["masking"] = masking_json(*config, log);
-  summary["oracle_poses"] = oracle_json(log);
+  summary["oracle_poses"] = log.oracle.json();
   if (o.source.spec == "synthetic" && o.source.synthetic.moving_object) {
     summary["masking"]["ghost"] =
         ghost_residue_json(final_map, log.samples, o.source.synthetic, config->processing.width,

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <numbers>
 #include <numeric>
 #include <string>
 
@@ -158,6 +159,27 @@ double peak_rss_mib() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
   return static_cast<double>(usage.ru_maxrss) / 1024.0;  // KiB on Linux
+}
+
+void OracleErrors::add(const SE3& T_w_c_gt, const std::optional<SE3>& tracked) {
+  if (!origin_) origin_ = T_w_c_gt;
+  if (!tracked) return;
+  const SE3 e = (origin_->inverse() * T_w_c_gt).inverse() * *tracked;
+  sum_ += e.translation();
+  sum_sq_ += e.translation().cwiseAbs2();
+  rotation_sum_rad_ += e.angle();
+  ++frames_;
+}
+
+nlohmann::json OracleErrors::json() const {
+  if (frames_ == 0) return nullptr;
+  const double n = static_cast<double>(frames_);
+  const Eigen::Vector3d mean = 1e3 * sum_ / n;
+  const Eigen::Vector3d rms = 1e3 * (sum_sq_ / n).cwiseSqrt();
+  return {{"frames", frames_},
+          {"mean_error_mm", {mean.x(), mean.y(), mean.z()}},
+          {"rms_error_mm", {rms.x(), rms.y(), rms.z()}},
+          {"mean_rotation_error_deg", rotation_sum_rad_ / n * 180.0 / std::numbers::pi}};
 }
 
 }  // namespace splatmap::cli

@@ -55,6 +55,23 @@ nlohmann::json ghost_residue_json(const GaussianMap& map, const std::vector<Eval
                                   const SyntheticConfig& synthetic, int processing_width,
                                   const raster::RasterConfig& raster, Executor& ex);
 
+/// --oracle-poses (SlamPipeline::set_oracle_poses): each tracked pose against the ground truth
+/// relative to the first frame's, in the camera frame.
+class OracleErrors {
+ public:
+  /// A frame's ground truth (the first call's is the origin) and, where tracked, its pose.
+  void add(const SE3& T_w_c_gt, const std::optional<SE3>& tracked);
+  /// {"frames", "mean_error_mm" (the tracker's bias per camera axis), "rms_error_mm",
+  /// "mean_rotation_error_deg"}; null when no tracked pose was added.
+  nlohmann::json json() const;
+
+ private:
+  std::optional<SE3> origin_;
+  Eigen::Vector3d sum_ = Eigen::Vector3d::Zero(), sum_sq_ = Eigen::Vector3d::Zero();
+  double rotation_sum_rad_ = 0.0;
+  int64_t frames_ = 0;
+};
+
 /// ATE (SE(3)-aligned RMSE etc.) of `estimate` against `ground_truth`, or null.
 nlohmann::json ate_json(const Trajectory& ground_truth, const Trajectory& estimate);
 
