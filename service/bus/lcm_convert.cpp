@@ -172,9 +172,11 @@ Result<rgbd_frame_t> to_lcm_frame(const RgbdFrame& f) {
   pack_rows(f.rgb, m.rgb);
   pack_rows(f.depth_m, m.depth);
   if (!f.mask.empty()) pack_rows(f.mask, m.mask);
+  if (!f.no_data.empty()) pack_rows(f.no_data, m.no_data);
   m.rgb_size = static_cast<int32_t>(m.rgb.size());
   m.depth_size = static_cast<int32_t>(m.depth.size());
   m.mask_size = static_cast<int32_t>(m.mask.size());
+  m.no_data_size = static_cast<int32_t>(m.no_data.size());
   m.has_ground_truth = f.T_w_c_gt.has_value();
   const SE3 gt = f.T_w_c_gt.value_or(SE3());
   const Eigen::Quaterniond& q = gt.rotation();
@@ -208,6 +210,15 @@ Status decode_checked(const char* type, const void* data, int size, int64_t at,
     return Error{ErrorCode::kParseError, std::string("not a valid ") + type + ": " + why};
   };
   const auto* p = static_cast<const uint8_t*>(data);
+  // The type hash first, so a message of another version of the type (e.g. a log recorded
+  // before a field was added) is named as such rather than as a size mismatch.
+  uint64_t hash = 0;
+  for (int i = 0; i < 8 && i < size; ++i) hash = (hash << 8) | p[i];
+  if (size < 8 || hash != static_cast<uint64_t>(Msg::getHash())) {
+    return bad(
+        "its type hash is not this build's (another version of the type: a log recorded "
+        "by an older splatmap needs recording again)");
+  }
   for (const char* name : lengths) {
     const int64_t n = int32_at(p, size, at);
     if (n < min_length || n > size - at - 4) {
@@ -231,7 +242,7 @@ Status decode_checked(const char* type, const void* data, int size, int64_t at,
 
 Status decode_lcm_frame(const void* data, int size, rgbd_frame_t& msg) {
   return decode_checked("rgbd_frame_t", data, size, kRgbSizeOffset,
-                        {"rgb_size", "depth_size", "mask_size"}, 0, msg);
+                        {"rgb_size", "depth_size", "mask_size", "no_data_size"}, 0, msg);
 }
 
 Status decode_lcm_status(const void* data, int size, status_t& msg) {
@@ -251,6 +262,9 @@ Status from_lcm_frame(const rgbd_frame_t& m, RgbdFrame& f) {
   if (m.rgb_size != 3 * pixels) return size_error("rgb", m.rgb_size, 3 * pixels);
   if (m.depth_size != 4 * pixels) return size_error("depth", m.depth_size, 4 * pixels);
   if (m.mask_size != 0 && m.mask_size != pixels) return size_error("mask", m.mask_size, pixels);
+  if (m.no_data_size != 0 && m.no_data_size != pixels) {
+    return size_error("no_data", m.no_data_size, pixels);
+  }
   PinholeCamera camera;
   camera.fx = m.fx, camera.fy = m.fy, camera.cx = m.cx, camera.cy = m.cy;
   camera.width = m.width, camera.height = m.height;
@@ -266,6 +280,11 @@ Status from_lcm_frame(const rgbd_frame_t& m, RgbdFrame& f) {
     unpack_rows(m.mask, m.height, m.width, CV_8UC1, f.mask);
   } else {
     f.mask.release();
+  }
+  if (m.no_data_size > 0) {
+    unpack_rows(m.no_data, m.height, m.width, CV_8UC1, f.no_data);
+  } else {
+    f.no_data.release();
   }
   f.T_w_c_gt.reset();
   if (m.has_ground_truth) {

@@ -73,6 +73,7 @@ TEST(LcmConvert, FrameLengthsAreCheckedBeforeDecoding) {
   f.rgb = cv::Mat(3, 4, CV_8UC3, cv::Scalar(1, 2, 3));
   f.depth_m = cv::Mat(3, 4, CV_32FC1, cv::Scalar(1.25f));
   f.mask = cv::Mat(3, 4, CV_8UC1, cv::Scalar(0));
+  f.no_data = cv::Mat(3, 4, CV_8UC1, cv::Scalar(0));
   f.camera = PinholeCamera{3.0, 3.0, 1.5, 1.0, 4, 3, {}};
   auto msg = bus::to_lcm_frame(f);
   ASSERT_TRUE(msg) << msg.error().to_string();
@@ -83,10 +84,13 @@ TEST(LcmConvert, FrameLengthsAreCheckedBeforeDecoding) {
   ASSERT_EQ(bus::decode_lcm_frame(bytes.data(), static_cast<int>(bytes.size()), got), std::nullopt);
   EXPECT_EQ(got.rgb, msg->rgb);
   EXPECT_EQ(got.mask, msg->mask);
+  EXPECT_EQ(got.no_data, msg->no_data);
 
   const int rgb_at = 112, depth_at = rgb_at + 4 + 36, mask_at = depth_at + 4 + 48;
-  for (const auto& [at, name] : {std::pair{rgb_at, "rgb_size"}, std::pair{depth_at, "depth_size"},
-                                 std::pair{mask_at, "mask_size"}}) {
+  const int no_data_at = mask_at + 4 + 12;
+  for (const auto& [at, name] :
+       {std::pair{rgb_at, "rgb_size"}, std::pair{depth_at, "depth_size"},
+        std::pair{mask_at, "mask_size"}, std::pair{no_data_at, "no_data_size"}}) {
     for (const uint32_t value : {0x7fffffffu, 0xfffffffbu}) {
       std::vector<uint8_t> bad = bytes;
       for (int b = 0; b < 4; ++b) bad[static_cast<size_t>(at + b)] = (value >> (24 - 8 * b)) & 0xff;
@@ -102,6 +106,48 @@ TEST(LcmConvert, FrameLengthsAreCheckedBeforeDecoding) {
   const Status cut = bus::decode_lcm_frame(bytes.data(), static_cast<int>(bytes.size()) - 1, got);
   ASSERT_TRUE(cut.has_value());
   EXPECT_EQ(cut->code, ErrorCode::kParseError);
+  // Another version of the type (its hash differs): named as such, not as a size mismatch.
+  std::vector<uint8_t> other = bytes;
+  other[7] ^= 1;
+  const Status old = bus::decode_lcm_frame(other.data(), static_cast<int>(other.size()), got);
+  ASSERT_TRUE(old.has_value());
+  EXPECT_NE(old->detail.find("type hash"), std::string::npos) << old->detail;
+}
+
+// The border undistortion leaves (RgbdFrame::no_data) survives the log, so a recorded TUM
+// source replays with the same pixels left out of tracking, mapping and scoring.
+TEST(LcmConvert, FrameRoundTripKeepsNoDataAndMask) {
+  RgbdFrame f;
+  f.index = 7;
+  f.t_s = 1.5;
+  f.rgb = cv::Mat(3, 4, CV_8UC3, cv::Scalar(10, 20, 30));
+  f.depth_m = cv::Mat(3, 4, CV_32FC1, cv::Scalar(2.0f));
+  f.mask = cv::Mat(3, 4, CV_8UC1, cv::Scalar(0));
+  f.mask.at<uint8_t>(1, 2) = 255;
+  f.no_data = cv::Mat(3, 4, CV_8UC1, cv::Scalar(0));
+  f.no_data.row(0).setTo(255);
+  f.camera = PinholeCamera{3.0, 3.0, 1.5, 1.0, 4, 3, {}};
+  for (const bool with_no_data : {true, false}) {
+    if (!with_no_data) f.no_data.release();
+    auto msg = bus::to_lcm_frame(f);
+    ASSERT_TRUE(msg) << msg.error().to_string();
+    RgbdFrame back;
+    ASSERT_EQ(bus::from_lcm_frame(*msg, back), std::nullopt);
+    ASSERT_EQ(back.no_data.empty(), !with_no_data);
+    if (with_no_data) {
+      EXPECT_EQ(cv::countNonZero(back.no_data != f.no_data), 0);
+    }
+    EXPECT_EQ(cv::countNonZero(back.mask != f.mask), 0);
+    EXPECT_EQ(back.index, 7);
+  }
+  auto msg = bus::to_lcm_frame(f);
+  ASSERT_TRUE(msg);
+  msg->no_data.assign(5, 0);
+  msg->no_data_size = 5;
+  RgbdFrame back;
+  const Status s = bus::from_lcm_frame(*msg, back);
+  ASSERT_TRUE(s.has_value());
+  EXPECT_NE(s->detail.find("no_data"), std::string::npos) << s->detail;
 }
 
 // Found by fuzzing (fuzz_lcm): lcm-gen's status_t decoder assigns `length - 1` bytes of each

@@ -46,6 +46,10 @@ inline void expect_same_frame(const RgbdFrame& a, const RgbdFrame& b) {
   if (!a.mask.empty()) {
     EXPECT_TRUE(same_bytes(a.mask, b.mask)) << "mask, frame " << a.index;
   }
+  EXPECT_EQ(a.no_data.empty(), b.no_data.empty());
+  if (!a.no_data.empty()) {
+    EXPECT_TRUE(same_bytes(a.no_data, b.no_data)) << "no_data, frame " << a.index;
+  }
   EXPECT_EQ(a.camera.fx, b.camera.fx);
   EXPECT_EQ(a.camera.fy, b.camera.fy);
   EXPECT_EQ(a.camera.cx, b.camera.cx);

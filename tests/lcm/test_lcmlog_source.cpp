@@ -12,6 +12,7 @@
 #include "service/bus/lcm_convert.hpp"
 #include "service/bus/lcmlog_source.hpp"
 #include "tests/lcm/lcm_test_util.hpp"
+#include "tests/support/data_dir.hpp"
 
 namespace splatmap {
 namespace {
@@ -65,6 +66,39 @@ TEST(LcmLogSource, RecordThenReplayIsBitExact) {
   EXPECT_EQ(source->next(frame).status, ReadStatus::kEnd);
   EXPECT_EQ(source->stats().frames_delivered, 20);
   EXPECT_EQ(source->stats().frames_skipped, 0);
+  fs::remove(path);
+}
+
+// fr1's lens distortion leaves a border without data (RgbdFrame::no_data) that tracking, mapping
+// and PSNR leave out; the log carries it, so the replay leaves out the same pixels.
+TEST(LcmLogSource, RecordedTumSourceReplaysWithItsNoDataBorder) {
+  SKIP_WITHOUT_DATA("tum_fr1_rpy_f200-299");
+  SourceConfig config;
+  config.spec = "tum:" + test::data_path("tum_fr1_rpy_f200-299").string();
+  auto tum = bus::open_any_source(config);
+  ASSERT_TRUE(tum) << tum.error().to_string();
+  const fs::path path = test::temp_path("tum.lcmlog");
+  auto writer = bus::LcmLogWriter::open(path);
+  ASSERT_TRUE(writer) << writer.error().to_string();
+  std::vector<RgbdFrame> recorded;
+  RgbdFrame frame;
+  for (int i = 0; i < 3 && (*tum)->next(frame).status == ReadStatus::kFrame; ++i) {
+    ASSERT_FALSE((*writer)->write(frame));
+    ASSERT_FALSE(frame.no_data.empty());
+    ASSERT_GT(cv::countNonZero(frame.no_data), 0);
+    RgbdFrame copy = frame;
+    copy.rgb = frame.rgb.clone(), copy.depth_m = frame.depth_m.clone();
+    copy.no_data = frame.no_data.clone();
+    recorded.push_back(std::move(copy));
+  }
+  ASSERT_FALSE((*writer)->close());
+  ASSERT_EQ(recorded.size(), 3u);
+  auto source = open_log(path);
+  ASSERT_TRUE(source);
+  for (const RgbdFrame& expected : recorded) {
+    ASSERT_EQ(source->next(frame).status, ReadStatus::kFrame);
+    test::expect_same_frame(expected, frame);
+  }
   fs::remove(path);
 }
 
