@@ -59,6 +59,7 @@ add_executable(splatmap
   cli/eval_commands.cpp
   cli/replay_command.cpp
   cli/run_command.cpp
+  cli/run_log.cpp
   cli/record_command.cpp
   cli/compact_command.cpp
   cli/render_command.cpp

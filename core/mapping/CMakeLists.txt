@@ -4,6 +4,7 @@ target_sources(splatmap_core PRIVATE
   map_expansion.cpp
   map_pruning.cpp
   mapper.cpp
+  mapper_edits.cpp
   mapper_config.cpp
   mapping_loss.cpp
 )
