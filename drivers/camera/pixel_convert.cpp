@@ -2,7 +2,9 @@
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <string>
+#include <utility>
 
 namespace splatmap::camera {
 namespace {
@@ -41,8 +43,48 @@ cv::Mat view(std::span<const uint8_t> bytes, int width, int height, int type, in
                  static_cast<size_t>(step));
 }
 
+/// (width, height) that a JPEG declares in its frame header (SOFn), read without decoding;
+/// nullopt when the markers before it are malformed or the scan starts first.
+std::optional<std::pair<int, int>> jpeg_declared_size(std::span<const uint8_t> b) {
+  if (b.size() < 4 || b[0] != 0xFF || b[1] != 0xD8) return std::nullopt;  // SOI
+  size_t i = 2;
+  while (i + 4 <= b.size()) {
+    if (b[i] != 0xFF) return std::nullopt;
+    const uint8_t marker = b[i + 1];
+    if (marker == 0xFF) {  // fill byte
+      ++i;
+      continue;
+    }
+    if (marker == 0x01 || (marker >= 0xD0 && marker <= 0xD7)) {  // no length field
+      i += 2;
+      continue;
+    }
+    if (marker == 0xDA || marker == 0xD9) return std::nullopt;  // scan or end, no frame header
+    const size_t length = (size_t{b[i + 2]} << 8) | b[i + 3];
+    const bool frame_header =
+        marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
+    if (frame_header) {  // length, precision, height, width
+      if (length < 7 || i + 9 > b.size()) return std::nullopt;
+      return std::pair{(b[i + 7] << 8) | b[i + 8], (b[i + 5] << 8) | b[i + 6]};
+    }
+    if (length < 2) return std::nullopt;
+    i += 2 + length;
+  }
+  return std::nullopt;
+}
+
 Status decode_mjpeg(std::span<const uint8_t> bytes, int width, int height, cv::Mat& rgb) {
   if (bytes.empty()) return Error{ErrorCode::kCorruptImage, "mjpg frame: empty buffer"};
+  // The declared size first: a corrupt header can declare up to 65535 x 65535, which OpenCV
+  // would allocate and decode for seconds (found by fuzz_pixels: 9480 x 34054 in 423 bytes took
+  // 4 s and 1 GB) on the capture thread.
+  const std::optional<std::pair<int, int>> declared = jpeg_declared_size(bytes);
+  if (!declared) return Error{ErrorCode::kCorruptImage, "mjpg frame: no JPEG frame header"};
+  if (declared->first != width || declared->second != height) {
+    return Error{ErrorCode::kCorruptImage, "mjpg frame declares " +
+                                               size_text(declared->first, declared->second) +
+                                               ", expected " + size_text(width, height)};
+  }
   const cv::Mat encoded =
       view(bytes, static_cast<int>(bytes.size()), 1, CV_8UC1, static_cast<int>(bytes.size()));
   cv::Mat bgr;

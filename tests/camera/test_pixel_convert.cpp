@@ -156,6 +156,34 @@ TEST(PixelConvert, MjpegDecodesToRgb) {
   EXPECT_EQ(s->code, ErrorCode::kCorruptImage);
 }
 
+// Found by fuzzing (fuzz_pixels, tests/fuzz/regressions/pixels): a frame header declaring
+// 9480 x 34054 in a 423-byte frame made OpenCV allocate about 1 GB and decode for 4 s. The
+// declared size is now checked before decoding, so the frame is refused without either.
+TEST(PixelConvert, MjpegDeclaringAnotherSizeIsRefusedBeforeDecoding) {
+  const cv::Mat bgr(48, 64, CV_8UC3, cv::Scalar(10, 100, 200));
+  std::vector<uint8_t> jpeg;
+  ASSERT_TRUE(cv::imencode(".jpg", bgr, jpeg));
+  size_t sof = 0;  // the baseline frame header OpenCV writes
+  for (size_t i = 2; i + 1 < jpeg.size() && sof == 0; ++i) {
+    if (jpeg[i] == 0xFF && jpeg[i + 1] == 0xC0) sof = i;
+  }
+  ASSERT_GT(sof, 0u);
+  std::vector<uint8_t> huge = jpeg;
+  huge[sof + 5] = 0x85, huge[sof + 6] = 0x06;  // height 34054
+  huge[sof + 7] = 0x25, huge[sof + 8] = 0x08;  // width 9480
+  cv::Mat out;
+  const Status s = decode_color(ColorFormat::kMjpeg, huge, 64, 48, 0, out);
+  ASSERT_TRUE(s.has_value());
+  EXPECT_EQ(s->code, ErrorCode::kCorruptImage);
+  EXPECT_NE(s->detail.find("declares 9480x34054, expected 64x48"), std::string::npos) << s->detail;
+  EXPECT_TRUE(out.empty());  // nothing decoded
+  // Fill bytes before a marker are allowed; the unchanged frame still decodes.
+  std::vector<uint8_t> filled = jpeg;
+  filled.insert(filled.begin() + 2, 0xFF);
+  EXPECT_FALSE(decode_color(ColorFormat::kMjpeg, filled, 64, 48, 0, out).has_value());
+  EXPECT_EQ(out.size(), cv::Size(64, 48));
+}
+
 TEST(PixelConvert, Z16LittleEndianTimesUnit) {
   // Row 0: 0, 1000, 65535, 1; row 1 after 2 padding bytes: 256, 2.
   const std::vector<uint8_t> bytes = {0x00, 0x00, 0xE8, 0x03, 0xFF, 0xFF, 0x01, 0x00, 0x99,
