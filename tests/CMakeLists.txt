@@ -5,6 +5,10 @@ target_compile_definitions(splatmap_test_support INTERFACE
   SPLATMAP_DATA_DIR="${SPLATMAP_DATA_DIR}"
   SPLATMAP_PYTHON="${SPLATMAP_PYTHON}"
   SPLATMAP_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+# Sanitizer builds run tens of times slower: their tests wait longer (tests/support/time_scale.hpp).
+if(SPLATMAP_SANITIZE)
+  target_compile_definitions(splatmap_test_support INTERFACE SPLATMAP_TEST_TIME_SCALE_DEFAULT=10)
+endif()
 target_link_libraries(splatmap_test_support INTERFACE GTest::gtest GTest::gtest_main splatmap_build_flags)
 
 # splatmap_add_test(NAME name LABEL label SOURCES a.cpp ... LIBS lib ...)

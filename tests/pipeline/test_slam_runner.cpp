@@ -14,6 +14,7 @@
 #include "tests/pipeline/pipeline_fixture.hpp"
 #include "tests/support/pooled_pipeline.hpp"
 #include "tests/support/slam_scenes.hpp"
+#include "tests/support/time_scale.hpp"
 
 namespace splatmap {
 namespace {
@@ -87,7 +88,8 @@ TEST(SlamRunner, IdleMappingThreadRefinesTheWindowOnlyWhenAskedTo) {
       lost += r.state == TrackingState::kLost ? 1 : 0;
       if (r.is_keyframe) version_at_last_keyframe = r.map_version;
       versions_after = std::max(versions_after, r.map_version - version_at_last_keyframe);
-      std::this_thread::sleep_for(std::chrono::milliseconds(40));  // slow tracking: mapping idles
+      // Slow tracking, so mapping idles (longer in a slower build: time_scale.hpp).
+      std::this_thread::sleep_for(test::scaled(std::chrono::milliseconds(40)));
     });
     const std::string what = idle_refine ? "idle_refine" : "no idle_refine";
     EXPECT_EQ(lost, 0) << what;

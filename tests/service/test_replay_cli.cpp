@@ -9,6 +9,7 @@
 #include "service/io/map_file.hpp"
 #include "tests/support/cli_runner.hpp"
 #include "tests/support/data_dir.hpp"
+#include "tests/support/time_scale.hpp"
 
 namespace splatmap {
 namespace {
@@ -73,10 +74,11 @@ TEST(ReplayCli, TumFolderWithACorruptFrameCountsTheSkip) {
 
 TEST(ReplayCli, InterruptStopsTheReplayAndKeepsTheOutputs) {
   const fs::path out = fresh_dir("interrupt");
-  // A replay far longer than the 2 s before SIGINT arrives.
-  const auto r = test::run_cli("replay --source synthetic --frames 100000 --out '" +
-                                   out.string() + "'",
-                               true, "timeout --preserve-status -s INT 2");
+  // A replay far longer than the 2 s (x time_scale()) before SIGINT arrives.
+  const double wait_s = 2.0 * test::time_scale();
+  const auto r =
+      test::run_cli("replay --source synthetic --frames 100000 --out '" + out.string() + "'", true,
+                    "timeout --preserve-status -s INT " + std::to_string(wait_s));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const nlohmann::json s = read_summary(out);
   EXPECT_TRUE(s.at("stopped_early").get<bool>());

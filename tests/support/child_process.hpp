@@ -19,6 +19,8 @@
 #include <thread>
 #include <vector>
 
+#include "tests/support/time_scale.hpp"
+
 namespace splatmap::test {
 
 inline std::string read_text(const std::filesystem::path& path) {
@@ -82,10 +84,11 @@ class ChildProcess {
     if (pid_ > 0) kill(pid_, sig);
   }
 
-  /// The exit code (128 + signal if killed by one), or nullopt if still running at the deadline.
+  /// The exit code (128 + signal if killed by one), or nullopt if still running at the deadline
+  /// (`timeout` x time_scale()).
   std::optional<int> wait_for(std::chrono::milliseconds timeout) {
     if (exit_code_) return exit_code_;
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    const auto deadline = std::chrono::steady_clock::now() + scaled(timeout);
     for (;;) {  // waitpid has no timeout: poll it at 10 ms (tests only)
       int status = 0;
       if (waitpid(pid_, &status, WNOHANG) == pid_) {
@@ -113,10 +116,11 @@ class ChildProcess {
   std::optional<int> exit_code_;
 };
 
-/// Waits until pred() is true or the timeout passes (polls at 20 ms); returns pred().
+/// Waits until pred() is true or the timeout (x time_scale()) passes (polls at 20 ms); returns
+/// pred().
 template <class Pred>
 bool eventually(Pred pred, std::chrono::milliseconds timeout) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  const auto deadline = std::chrono::steady_clock::now() + scaled(timeout);
   while (!pred()) {
     if (std::chrono::steady_clock::now() > deadline) return pred();
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
