@@ -1,8 +1,11 @@
 #include "service/bus/lcmlog_source.hpp"
 
+#include <sys/stat.h>
 #include <sys/types.h>
 
+#include <array>
 #include <cerrno>
+#include <climits>
 #include <cstdio>
 #include <cstring>
 #include <lcm/lcm-cpp.hpp>
@@ -16,6 +19,52 @@ namespace {
 constexpr char kLcmLogPrefix[] = "lcmlog:";
 
 std::string quoted(const std::filesystem::path& path) { return "'" + path.string() + "'"; }
+
+// An LCM log event: the magic number, then eventnum and timestamp (int64), channel and data
+// lengths (int32), all big-endian, then the channel name and the data.
+constexpr uint32_t kEventMagic = 0xEDA1DA01u;
+constexpr int kEventHeaderBytes = 4 + 8 + 8 + 4 + 4;
+constexpr int kMaxChannelBytes = 1000;  // liblcm refuses longer channel names
+
+int32_t big_endian_i32(const uint8_t* p) {
+  return static_cast<int32_t>((uint32_t{p[0]} << 24) | (uint32_t{p[1]} << 16) |
+                              (uint32_t{p[2]} << 8) | uint32_t{p[3]});
+}
+
+/// Why the event at the file's position (after LCM's scan for the next magic number) is not one
+/// that liblcm's reader may be given, or "" when it is. liblcm trusts the declared lengths: it
+/// allocates data length + 1 bytes (INT32_MAX overflows, the allocation fails and fread then
+/// writes through a null pointer: a crash), and a length past the end makes it read the rest of
+/// the file as this event, so every later event is lost. Leaves the file at the magic number of
+/// a good event, one byte past it for a bad one (the next scan resyncs on the next event), and
+/// at the end when no magic number follows. `magic_at` is set to the event's offset (-1: none).
+std::string check_next_event(std::FILE* f, off_t& magic_at) {
+  magic_at = -1;
+  uint32_t window = 0;
+  for (int c = 0; window != kEventMagic;) {
+    if ((c = std::fgetc(f)) == EOF) return "";  // no further event: liblcm returns none either
+    window = (window << 8) | static_cast<uint32_t>(c);
+  }
+  magic_at = ftello(f) - 4;
+  struct stat st {};
+  std::array<uint8_t, kEventHeaderBytes - 4> header{};
+  const bool whole_header = std::fread(header.data(), 1, header.size(), f) == header.size();
+  const int64_t channel_len = big_endian_i32(header.data() + 16);
+  const int64_t data_len = big_endian_i32(header.data() + 20);
+  const int64_t end = static_cast<int64_t>(magic_at) + kEventHeaderBytes + channel_len + data_len;
+  std::string why;
+  if (!whole_header) {
+    why = "its header is cut short";
+  } else if (channel_len <= 0 || channel_len >= kMaxChannelBytes || data_len < 0 ||
+             data_len == INT32_MAX) {
+    why = "it declares a channel name of " + std::to_string(channel_len) + " bytes and " +
+          std::to_string(data_len) + " bytes of data";
+  } else if (fstat(fileno(f), &st) != 0 || end > static_cast<int64_t>(st.st_size)) {
+    why = "it declares " + std::to_string(data_len) + " bytes of data, past the end of the log";
+  }
+  fseeko(f, why.empty() ? magic_at : magic_at + 1, SEEK_SET);
+  return why;
+}
 
 }  // namespace
 
@@ -59,6 +108,7 @@ Result<std::unique_ptr<LcmLogSource>> LcmLogSource::open(const std::filesystem::
 
 Status LcmLogSource::reopen() {
   log_ = std::make_unique<lcm::LogFile>(path_.string(), "r");
+  after_bad_event_ = false;
   if (log_->good()) return std::nullopt;
   return Error{ErrorCode::kUnreadable,
                "cannot read LCM log " + quoted(path_) + ": " + std::strerror(errno)};
@@ -68,19 +118,33 @@ ReadResult LcmLogSource::next(RgbdFrame& frame) { return counted(read(frame)); }
 
 ReadResult LcmLogSource::read(RgbdFrame& frame) {
   for (;;) {
-    const off_t start = ftello(log_->getFilePtr());
+    std::FILE* file = log_->getFilePtr();
+    const off_t start = ftello(file);
+    off_t magic_at = -1;
+    const std::string bad_event = check_next_event(file, magic_at);
+    if (!bad_event.empty()) {
+      after_bad_event_ = true;
+      return ReadResult::skipped(Error{
+          ErrorCode::kParseError, "LCM log " + quoted(path_) + ": the event at offset " +
+                                      std::to_string(magic_at) + " is not whole (" + bad_event +
+                                      "; log cut short or corrupt), skipped to the next event"});
+    }
     const lcm::LogEvent* event = log_->readNextEvent();
     if (event == nullptr) {
       // The reader gives up on bytes that do not form a whole event; past them it resyncs on
-      // the next event's magic number, so only the end of the file ends the log.
+      // the next event's magic number, so only the end of the file ends the log. After a bad
+      // event (reported above) the bytes up to the end are its own.
       std::error_code ec;
       const uintmax_t size = std::filesystem::file_size(path_, ec);
-      if (ec || start < 0 || static_cast<uintmax_t>(start) >= size) return ReadResult::end();
+      if (ec || start < 0 || static_cast<uintmax_t>(start) >= size || after_bad_event_) {
+        return ReadResult::end();
+      }
       return ReadResult::skipped(
           Error{ErrorCode::kParseError, "LCM log " + quoted(path_) + ": bytes from offset " +
                                             std::to_string(start) +
                                             " are not a whole event (log cut short or corrupt)"});
     }
+    after_bad_event_ = false;
     if (event->channel != channel_) continue;
     const std::string where =
         "LCM log " + quoted(path_) + " event " + std::to_string(event->eventnum) + ": ";

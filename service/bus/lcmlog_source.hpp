@@ -29,7 +29,8 @@ inline constexpr char kRgbdChannel[] = "SPLATMAP_RGBD";
 /// Reads rgbd_frame_t events on one channel of an LCM log; events on other channels are ignored.
 /// A bad event (decode failure, sizes that disagree) is returned as kSkipped (kParseError or
 /// kWrongSize) and counted; bytes that do not form a whole event (a log cut short, garbage
-/// between events) are one kParseError skip; then reading goes on, and ends with kEnd.
+/// between events, an event whose declared lengths run past the end) are one kParseError skip;
+/// then reading goes on from the next event, and ends with kEnd.
 class LcmLogSource : public FrameSource {
  public:
   /// Opens the log and reads its first two frames for info() (camera, rate, ground truth).
@@ -51,6 +52,7 @@ class LcmLogSource : public FrameSource {
   std::unique_ptr<lcm::LogFile> log_;
   std::unique_ptr<splatmap_lcm::rgbd_frame_t> msg_;  // decode buffer, reused
   SourceInfo info_;
+  bool after_bad_event_ = false;  // the bytes up to the next event belong to a reported one
 };
 
 /// Appends frames to an LCM log (lcm::LogFile, mode "w": an existing file is replaced), one

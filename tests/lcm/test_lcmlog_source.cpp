@@ -4,8 +4,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <fstream>
+#include <iterator>
 #include <lcm/lcm-cpp.hpp>
+#include <string>
 #include <vector>
 
 #include "drivers/synthetic/synthetic_source.hpp"
@@ -122,6 +125,72 @@ TEST(LcmLogSource, TruncatedLogEndsCleanlyAfterTheWholeFrames) {
   EXPECT_EQ(source->next(frame).status, ReadStatus::kEnd);
   EXPECT_EQ(source->stats().frames_delivered, 3);
   EXPECT_EQ(source->stats().skipped(ErrorCode::kParseError), 1);
+  fs::remove(path);
+}
+
+/// Offsets of the events of a log that holds only whole events (from their declared lengths).
+std::vector<size_t> event_offsets(const std::string& bytes) {
+  const auto be32 = [&](size_t at) {
+    uint32_t v = 0;
+    for (size_t i = 0; i < 4; ++i) v = (v << 8) | static_cast<uint8_t>(bytes[at + i]);
+    return v;
+  };
+  std::vector<size_t> out;
+  for (size_t at = 0; at + 28 <= bytes.size(); at += 28 + be32(at + 20) + be32(at + 24)) {
+    EXPECT_EQ(be32(at), 0xEDA1DA01u);
+    out.push_back(at);
+  }
+  return out;
+}
+
+void put_be32(std::string& bytes, size_t at, uint32_t v) {
+  for (int i = 0; i < 4; ++i) bytes[at + i] = static_cast<char>(v >> (24 - 8 * i));
+}
+
+// liblcm's reader trusts an event's lengths: INT32_MAX made it write through a null pointer
+// (a segfault), and a length past the end made it take the rest of the file, losing every
+// later frame. Each such event is now one skip, and the frames after it are still read.
+TEST(LcmLogSource, CorruptEventLengthsAreSkippedAndTheNextEventsStillRead) {
+  const fs::path path = test::temp_path("lengths.lcmlog");
+  const std::vector<RgbdFrame> recorded = record_synthetic(path, 4);
+  std::string original;
+  {
+    std::ifstream in(path, std::ios::binary);
+    original.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const std::vector<size_t> events = event_offsets(original);
+  ASSERT_EQ(events.size(), 4u);
+  struct Case {
+    const char* what;
+    size_t field;  // offset in the event: 20 channel length, 24 data length
+    uint32_t value;
+  };
+  for (const Case& c :
+       {Case{"data length INT32_MAX", 24, 0x7FFFFFFFu},
+        Case{"data length past the end", 24, static_cast<uint32_t>(original.size())},
+        Case{"negative data length", 24, 0x80000000u}, Case{"channel length 5000", 20, 5000u}}) {
+    SCOPED_TRACE(c.what);
+    std::string bytes = original;
+    put_be32(bytes, events[1] + c.field, c.value);
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+    auto source = open_log(path);
+    ASSERT_TRUE(source);
+    RgbdFrame frame;
+    ASSERT_EQ(source->next(frame).status, ReadStatus::kFrame);
+    test::expect_same_frame(recorded[0], frame);
+    const ReadResult bad = source->next(frame);
+    ASSERT_EQ(bad.status, ReadStatus::kSkipped);
+    EXPECT_EQ(bad.error->code, ErrorCode::kParseError);
+    EXPECT_NE(bad.error->detail.find("offset " + std::to_string(events[1])), std::string::npos)
+        << bad.error->detail;
+    for (int i = 2; i < 4; ++i) {
+      ASSERT_EQ(source->next(frame).status, ReadStatus::kFrame) << i;
+      test::expect_same_frame(recorded[i], frame);
+    }
+    EXPECT_EQ(source->next(frame).status, ReadStatus::kEnd);
+    EXPECT_EQ(source->stats().frames_delivered, 3);
+    EXPECT_EQ(source->stats().frames_skipped, 1);
+  }
   fs::remove(path);
 }
 
