@@ -72,10 +72,15 @@ RunnerStats SlamRunner::run(const std::atomic<bool>& stop, const ResultCallback&
   std::thread mapping;
   if (config_.async_mapping) {
     mapping = std::thread([&] {
+      // Idle refinement waits for the first keyframe this thread pops: the initialising one is
+      // mapped on the tracking thread, and only the queue orders this thread after it (TSan
+      // found refine() reading the window while that keyframe was being mapped).
       const bool idle_refine = pipeline_.config().mapping.idle_refine;
+      bool popped_one = false;
       for (;;) {
-        std::optional<Keyframe> kf = idle_refine ? keyframes.try_pop() : keyframes.pop();
-        if (!kf && idle_refine && !keyframes.drained()) {
+        const bool may_refine = idle_refine && popped_one;
+        std::optional<Keyframe> kf = may_refine ? keyframes.try_pop() : keyframes.pop();
+        if (!kf && may_refine && !keyframes.drained()) {
           const int done = pipeline_.refine(1, 0.0);
           if (done > 0) {
             const std::lock_guard<std::mutex> lock(stats_mutex);
@@ -85,6 +90,7 @@ RunnerStats SlamRunner::run(const std::atomic<bool>& stop, const ResultCallback&
           kf = keyframes.pop();  // nothing to refine yet (empty window): wait
         }
         if (!kf) break;  // closed and drained
+        popped_one = true;
         map_one(std::move(*kf));
       }
     });
