@@ -5,7 +5,6 @@
 
 #include <array>
 #include <cerrno>
-#include <climits>
 #include <cstdio>
 #include <cstring>
 #include <lcm/lcm-cpp.hpp>
@@ -31,6 +30,12 @@ int32_t big_endian_i32(const uint8_t* p) {
                               (uint32_t{p[2]} << 8) | uint32_t{p[3]});
 }
 
+/// Size of the open file in bytes, -1 if it cannot be read.
+int64_t file_bytes(std::FILE* f) {
+  struct stat st {};
+  return fstat(fileno(f), &st) == 0 ? static_cast<int64_t>(st.st_size) : -1;
+}
+
 /// Why the event at the file's position (after LCM's scan for the next magic number) is not one
 /// that liblcm's reader may be given, or "" when it is. liblcm trusts the declared lengths: it
 /// allocates data length + 1 bytes (INT32_MAX overflows, the allocation fails and fread then
@@ -46,7 +51,6 @@ std::string check_next_event(std::FILE* f, off_t& magic_at) {
     window = (window << 8) | static_cast<uint32_t>(c);
   }
   magic_at = ftello(f) - 4;
-  struct stat st {};
   std::array<uint8_t, kEventHeaderBytes - 4> header{};
   const bool whole_header = std::fread(header.data(), 1, header.size(), f) == header.size();
   const int64_t channel_len = big_endian_i32(header.data() + 16);
@@ -59,7 +63,7 @@ std::string check_next_event(std::FILE* f, off_t& magic_at) {
              data_len == INT32_MAX) {
     why = "it declares a channel name of " + std::to_string(channel_len) + " bytes and " +
           std::to_string(data_len) + " bytes of data";
-  } else if (fstat(fileno(f), &st) != 0 || end > static_cast<int64_t>(st.st_size)) {
+  } else if (end > file_bytes(f)) {
     why = "it declares " + std::to_string(data_len) + " bytes of data, past the end of the log";
   }
   fseeko(f, why.empty() ? magic_at : magic_at + 1, SEEK_SET);
@@ -134,9 +138,7 @@ ReadResult LcmLogSource::read(RgbdFrame& frame) {
       // The reader gives up on bytes that do not form a whole event; past them it resyncs on
       // the next event's magic number, so only the end of the file ends the log. After a bad
       // event (reported above) the bytes up to the end are its own.
-      std::error_code ec;
-      const uintmax_t size = std::filesystem::file_size(path_, ec);
-      if (ec || start < 0 || static_cast<uintmax_t>(start) >= size || after_bad_event_) {
+      if (start < 0 || start >= file_bytes(file) || after_bad_event_) {
         return ReadResult::end();
       }
       return ReadResult::skipped(
