@@ -44,6 +44,20 @@ inline Executor& serial() {
   return executor;
 }
 
+/// Forwards to another executor, which its owner may change while no loop runs on it: the
+/// service lends a pipeline side both cores once the other side has stopped (the final
+/// refinement). Stages sized by concurrency() at construction must grow per call.
+class ExecutorRef final : public Executor {
+ public:
+  explicit ExecutorRef(Executor& target) : target_(&target) {}
+  void retarget(Executor& target) { target_ = &target; }
+  int concurrency() const override { return target_->concurrency(); }
+  void run(int chunks, Task task, void* ctx) override { target_->run(chunks, task, ctx); }
+
+ private:
+  Executor* target_;
+};
+
 /// Calls fn(begin, end, chunk) on [0, n) split in at most ex.concurrency() contiguous chunks.
 template <class Fn>
 void for_chunks(Executor& ex, int64_t n, Fn&& fn) {

@@ -96,7 +96,7 @@ MappingResult Mapper::add_keyframe(Keyframe keyframe, const std::function<void()
   if (on_expanded) on_expanded();
   adam_->pixel_phase = 0;  // the first iteration and the final evaluation see the same pixels
   result.iterations = iterate(config_.max_iterations, config_.budget_ms, ms_since(t0),
-                              adam_->forward_ms, true, &result.loss_first);
+                              adam_->forward_ms, Pick::kNewestFirst, &result.loss_first);
   adam_->pixel_phase = 0;
   result.loss_last = optimise_step(kf, StepMode::kStats);
   result.removed = prune();
@@ -114,7 +114,12 @@ MappingResult Mapper::add_keyframe(Keyframe keyframe, const std::function<void()
 
 int Mapper::refine(int iterations, double budget_ms) {
   if (window_.empty()) return 0;
-  return iterate(iterations, budget_ms, 0.0, 0.0, false, nullptr);
+  return iterate(iterations, budget_ms, 0.0, 0.0, Pick::kWindow, nullptr);
+}
+
+int Mapper::refine_kept(int iterations, double budget_ms) {
+  if (window_.empty()) return 0;
+  return iterate(iterations, budget_ms, 0.0, 0.0, Pick::kKept, nullptr);
 }
 
 void Mapper::restore(GaussianMap map) {
@@ -128,7 +133,7 @@ void Mapper::restore(GaussianMap map) {
 }
 
 int Mapper::iterate(int iterations, double budget_ms, double elapsed_ms, double reserve_ms,
-                    bool newest_first, double* first_loss) {
+                    Pick pick, double* first_loss) {
   const Clock::time_point t0 = Clock::now();
   int done = 0;
   double spent_ms = 0.0;  // time of the iterations of this call
@@ -140,7 +145,8 @@ int Mapper::iterate(int iterations, double budget_ms, double elapsed_ms, double 
       if (now_ms + estimate_ms + reserve_ms > budget_ms) break;
     }
     const Clock::time_point ti = Clock::now();
-    const double loss = optimise_step(pick_keyframe(done, newest_first), StepMode::kApply);
+    const double loss =
+        optimise_step(pick_keyframe(done, pick), StepMode::kApply, pick != Pick::kKept);
     spent_ms += ms_since(ti);
     if (done == 0 && first_loss != nullptr) *first_loss = loss;
   }
@@ -158,9 +164,17 @@ std::optional<SE3> Mapper::keyframe_pose(int64_t id) const {
   return std::nullopt;
 }
 
-Keyframe& Mapper::pick_keyframe(int iteration, bool newest_first) {
+Keyframe& Mapper::pick_keyframe(int iteration, Pick pick) {
   SPLATMAP_CHECK(!window_.empty(), "Mapper: empty window");
-  if (newest_first) {
+  if (pick == Pick::kKept) {
+    std::uniform_int_distribution<size_t> any(0, kept_keyframes() - 1);
+    const size_t i = any(rng_);
+    if (i < window_.size()) return window_[i];
+    history_view_.masks = {};  // map_mask() is then the entry's M_back (load() sets weight)
+    history_.load(i - window_.size(), history_view_.frame, &history_view_.T_w_c);
+    return history_view_;
+  }
+  if (pick == Pick::kNewestFirst) {
     if (iteration % 2 == 0 || window_.size() == 1) return window_.back();
     std::uniform_int_distribution<size_t> earlier(0, window_.size() - 2);
     return window_[earlier(rng_)];
@@ -169,7 +183,7 @@ Keyframe& Mapper::pick_keyframe(int iteration, bool newest_first) {
   return window_[any(rng_)];
 }
 
-double Mapper::optimise_step(Keyframe& kf, StepMode mode) {
+double Mapper::optimise_step(Keyframe& kf, StepMode mode, bool backtrack_view) {
   Optimizer& opt = *adam_;
   const int w = kf.frame.width();
   const int h = kf.frame.height();
@@ -193,7 +207,8 @@ double Mapper::optimise_step(Keyframe& kf, StepMode mode) {
     return image + isotropy_loss(map_, render.visible, config_.isotropy_weight, nullptr);
   }
   opt.active.assign(render.visible.begin(), render.visible.end());
-  const bool refine_pose = !kf.starts_segment && refines_poses();
+  // A history entry's pose is no longer refined (its keyframe left the window).
+  const bool refine_pose = !kf.starts_segment && refines_poses() && &kf != &history_view_;
   raster_->backward({opt.v_color.data(), opt.v_depth.data(), opt.v_alpha.data()}, opt.grads, true,
                     refine_pose);
   if (refine_pose) {  // the rasterizer's pose is T_c_w(xi) = exp(xi) T_c_w
@@ -203,7 +218,7 @@ double Mapper::optimise_step(Keyframe& kf, StepMode mode) {
     const SE3 T_c_w = SE3::exp(-kf.pose_adam.step(opt.grads.v_pose, lr)) * kf.T_w_c.inverse();
     kf.T_w_c = T_c_w.inverse();
   }
-  backtrack();
+  if (backtrack_view) backtrack();
   const double iso =
       isotropy_loss(map_, opt.active, config_.isotropy_weight, &opt.grads.v_log_scales);
   const AdamRates rates{

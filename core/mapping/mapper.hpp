@@ -56,15 +56,20 @@
 namespace splatmap {
 
 struct MapperConfig {
-  int window_size = 8;           ///< keyframes in the sliding window (>= 1)
-  int max_iterations = 30;       ///< optimisation iterations per keyframe (>= 0)
-  double budget_ms = 250.0;      ///< time budget per keyframe, ms; <= 0 = no limit
-  bool idle_refine = false;      ///< mapping on its own thread: while no keyframe waits, keep
-                                 ///< optimising the window (random keyframes, one iteration at
-                                 ///< a time, each published)
-  int pixel_stride = 1;          ///< optimise on every n-th pixel in x and y (>= 1)
-  double color_weight = 0.8;     ///< L1 colour loss weight (GS-SLAM 0.8)
-  double depth_weight = 0.3;     ///< L1 depth loss weight (GS-SLAM 0.3), per metre
+  int window_size = 8;       ///< keyframes in the sliding window (>= 1)
+  int max_iterations = 30;   ///< optimisation iterations per keyframe (>= 0)
+  double budget_ms = 250.0;  ///< time budget per keyframe, ms; <= 0 = no limit
+  bool idle_refine = false;  ///< mapping on its own thread: while no keyframe waits, keep
+                             ///< optimising the window (random keyframes, one iteration at
+                             ///< a time, each published)
+  double final_refine_per_keyframe = 20.0;  ///< when a finite source ends: refinement iterations
+                                            ///< (one view each, drawn from every keyframe the
+                                            ///< mapper holds: window + history) per such
+                                            ///< keyframe; 0 = off
+  double final_refine_budget_ms = 10000.0;  ///< time limit of that refinement; <= 0 = no limit
+  int pixel_stride = 1;                     ///< optimise on every n-th pixel in x and y (>= 1)
+  double color_weight = 0.8;                ///< L1 colour loss weight (GS-SLAM 0.8)
+  double depth_weight = 0.3;                ///< L1 depth loss weight (GS-SLAM 0.3), per metre
   double isotropy_weight = 1.0;  ///< weight of L_iso (mapping_loss.hpp: mean over visible
                                  ///< Gaussians of 1/2 |s_a - s_b| of the two largest std-devs,
                                  ///< metres)
@@ -150,9 +155,13 @@ class Mapper {
   /// called right after step 2 (e.g. to hand the grown map to tracking before optimising).
   MappingResult add_keyframe(Keyframe keyframe, const std::function<void()>& on_expanded = {});
 
-  /// Extra optimisation iterations over the window (e.g. when idle, or a final refinement).
-  /// Returns the number run.
+  /// Extra optimisation iterations over the window (e.g. when idle), each a random window view
+  /// plus a history view (backtracking, header). Returns the number run.
   int refine(int iterations, double budget_ms);
+  /// Final refinement, once no keyframe will come: each iteration one view drawn uniformly from
+  /// every keyframe held (window and history), at full weight, with no extra history view;
+  /// the history's views keep their M_back. Returns the number run.
+  int refine_kept(int iterations, double budget_ms);
 
   /// Optimisation loops stop early while *flag is true (e.g. a more urgent keyframe waits).
   /// The flag must outlive the mapper; null = never interrupted.
@@ -175,6 +184,8 @@ class Mapper {
 
   const GaussianMap& map() const { return map_; }
   const std::deque<Keyframe>& window() const { return window_; }
+  /// Keyframes an optimisation step can view: the window's and the history's.
+  size_t kept_keyframes() const { return window_.size() + history_.size(); }
   const KeyframeHistory& history() const { return history_; }
   /// The pose of keyframe `id` as mapping left it (refined by lr_pose_*): for keyframes in the
   /// window, and with refinement on for those that left it too (16 bytes + a pose each, kept
@@ -188,7 +199,8 @@ class Mapper {
   /// backward pass and Adam step; without, updates the map statistics from the render.
   /// kEvaluate only measures the loss (no statistics, no step).
   enum class StepMode { kApply, kStats, kEvaluate };
-  double optimise_step(Keyframe& kf, StepMode mode);
+  /// `backtrack_view`: with kApply, add a history view's gradients (backtrack()).
+  double optimise_step(Keyframe& kf, StepMode mode, bool backtrack_view = true);
   /// The compaction target for a cap: map_budget.low_water x cap (at least 1).
   size_t low_water(int64_t cap) const;
   /// The cap after expanding from `before` Gaussians: compaction, then throttling (header).
@@ -196,12 +208,14 @@ class Mapper {
   int64_t expand(const Keyframe& kf);
   int64_t prune();
   /// Runs up to `iterations` steps within `budget_ms` (<= 0: no limit), keeping `reserve_ms`
-  /// of the budget for work after the loop. `newest_first`: even iterations use the newest
-  /// keyframe, odd ones a random earlier one; otherwise every keyframe is drawn at random.
-  /// Returns the iterations run; *first_loss gets the first one's loss (if not null).
-  int iterate(int iterations, double budget_ms, double elapsed_ms, double reserve_ms,
-              bool newest_first, double* first_loss);
-  Keyframe& pick_keyframe(int iteration, bool newest_first);
+  /// of the budget for work after the loop. kNewestFirst: even iterations use the newest
+  /// keyframe, odd ones a random earlier one; kWindow: any window keyframe at random, both with
+  /// a history view; kKept: refine_kept(). Returns the iterations run; *first_loss gets the
+  /// first one's loss (if not null).
+  enum class Pick { kNewestFirst, kWindow, kKept };
+  int iterate(int iterations, double budget_ms, double elapsed_ms, double reserve_ms, Pick pick,
+              double* first_loss);
+  Keyframe& pick_keyframe(int iteration, Pick pick);
   void update_stats(const raster::RenderOutput& render);
   /// Adds the gradients of masking.backtrack_keyframes history views to the step's (header).
   void backtrack();
@@ -218,7 +232,8 @@ class Mapper {
   std::deque<Keyframe> window_;
   std::vector<std::pair<int64_t, SE3>> retired_poses_;  // (id, pose) that left it (refinement on)
   KeyframeHistory history_;
-  int backtrack_views_ = 0;                 // history views rendered since add_keyframe() began
+  Keyframe history_view_;    // refine_kept(): the history entry being optimised (buffers reused)
+  int backtrack_views_ = 0;  // history views rendered since add_keyframe() began
   double raster_bytes_per_gaussian_ = 0.0;  // largest measured (gaussian_cap())
   std::mt19937 rng_;
   const std::atomic<bool>* interrupt_ = nullptr;

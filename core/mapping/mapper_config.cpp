@@ -20,6 +20,12 @@ Status validate_optimisation(const MapperConfig& c) {
   if (c.window_size < 1) return bad("window_size", ">= 1", c.window_size);
   if (c.max_iterations < 0) return bad("max_iterations", ">= 0", c.max_iterations);
   if (std::isnan(c.budget_ms)) return bad("budget_ms", "a number", c.budget_ms);
+  if (!finite_non_negative(c.final_refine_per_keyframe)) {
+    return bad("final_refine_per_keyframe", "finite and >= 0", c.final_refine_per_keyframe);
+  }
+  if (std::isnan(c.final_refine_budget_ms)) {
+    return bad("final_refine_budget_ms", "a number", c.final_refine_budget_ms);
+  }
   if (c.pixel_stride < 1) return bad("pixel_stride", ">= 1", c.pixel_stride);
   const struct {
     const char* name;

@@ -1,6 +1,8 @@
 #include "core/pipeline/slam_pipeline.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <limits>
 #include <string>
 
@@ -238,6 +240,32 @@ MappingResult SlamPipeline::map(Keyframe keyframe) {
 int SlamPipeline::refine(int iterations, double budget_ms) {
   const int done = mapper_.refine(iterations, budget_ms);
   if (done > 0) publish_map();
+  return done;
+}
+
+int SlamPipeline::final_refine(const std::atomic<bool>& stop, int iterations,
+                               const std::function<void()>& on_step) {
+  const MapperConfig& c = config_.mapping;
+  const int total =
+      iterations >= 0
+          ? iterations
+          : static_cast<int>(std::lround(c.final_refine_per_keyframe *
+                                         static_cast<double>(mapper_.kept_keyframes())));
+  constexpr int kStep = 5;  // iterations between publications and stop checks
+  const SteadyClock::time_point t0 = SteadyClock::now();
+  int done = 0;
+  while (done < total && !stop.load()) {
+    double left_ms = 0.0;  // no limit
+    if (c.final_refine_budget_ms > 0.0) {
+      left_ms = c.final_refine_budget_ms - ms_since(t0);
+      if (left_ms <= 0.0) break;
+    }
+    const int n = mapper_.refine_kept(std::min(kStep, total - done), left_ms);
+    if (n == 0) break;  // empty window, or the budget left no room for another iteration
+    publish_map();
+    if (on_step) on_step();
+    done += n;
+  }
   return done;
 }
 

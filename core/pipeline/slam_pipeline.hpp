@@ -21,6 +21,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -117,6 +118,16 @@ class SlamPipeline {
   /// Mapping side: extra optimisation over the keyframe window, then publishes. Returns the
   /// iterations run.
   int refine(int iterations, double budget_ms);
+  /// Mapping side, once a finite source has ended and every keyframe is mapped:
+  /// Mapper::refine_kept() for mapping.final_refine_per_keyframe iterations per keyframe the
+  /// mapper holds (window and history), within
+  /// mapping.final_refine_budget_ms; `iterations` >= 0 replaces that count. Runs in steps of a
+  /// few iterations, each published (then `on_step`, if set, is called), and ends after the
+  /// step in which `stop` is set. Returns the iterations run.
+  int final_refine(const std::atomic<bool>& stop, int iterations = -1,
+                   const std::function<void()>& on_step = {});
+  /// Mapping side (or when it is idle): keyframes refinement can view (window + history).
+  size_t kept_keyframes() const { return mapper_.kept_keyframes(); }
   /// Mapping side compaction hook: keeps Gaussians with keep[i] != 0 (optimiser remapped).
   void compact(const std::vector<uint8_t>& keep);
 

@@ -279,6 +279,9 @@ const RenderOutput& Rasterizer::forward(const GaussianMap& map, const RenderView
     ctx.pixel_selected = w.pixel_selected.data();
   }
   w.contribution_slots.resize(w.bins.entry_tile.size());
+  // One scratch per worker; the executor may have grown since construction (ExecutorRef).
+  const auto workers = static_cast<size_t>(w.executor->concurrency());
+  if (w.scratch.size() < workers) w.scratch.resize(workers);
   for_each_dynamic(*w.executor, w.num_tiles, [&](int64_t tile, int worker) {
     rasterize_tile_forward(ctx, static_cast<int>(tile), w.scratch[static_cast<size_t>(worker)],
                            w.out, w.contribution_slots.data());

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/common/check.hpp"
 #include "core/raster/covariance.hpp"
 #include "core/raster/rasterizer.hpp"
 #include "core/raster/workspace.hpp"
@@ -88,6 +89,8 @@ void Rasterizer::backward(const RenderGradInput& grad_in, RenderGradients& grads
   }
 
   w.grad_slots.resize(w.bins.entry_tile.size() * kGradSlotSize);
+  SPLATMAP_CHECK(w.scratch.size() >= static_cast<size_t>(ex.concurrency()),
+                 "Rasterizer::backward: executor grew since the forward pass");
   for_each_dynamic(ex, w.num_tiles, [&](int64_t tile, int worker) {
     rasterize_tile_backward(w.ctx, static_cast<int>(tile), grad_in, w.out,
                             w.scratch[static_cast<size_t>(worker)], w.grad_slots.data());

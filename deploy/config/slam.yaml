@@ -58,6 +58,8 @@ mapping:
   max_iterations: 30                   # optimisation iterations per keyframe (>= 0)
   budget_ms: 250.0                     # time budget per keyframe, ms; <= 0 = no limit
   idle_refine: false                   # mapping on its own thread: while no keyframe waits, keep optimising the window (random keyframes, one iteration at a time, each published)
+  final_refine_per_keyframe: 20.0      # when a finite source ends: refinement iterations (one view each, drawn from every keyframe the mapper holds: window + history) per such keyframe; 0 = off
+  final_refine_budget_ms: 10000.0      # time limit of that refinement; <= 0 = no limit
   pixel_stride: 1                      # optimise on every n-th pixel in x and y (>= 1)
   color_weight: 0.8                    # L1 colour loss weight (GS-SLAM 0.8)
   depth_weight: 0.3                    # L1 depth loss weight (GS-SLAM 0.3), per metre

@@ -1,5 +1,6 @@
 # splatmapd example: the built-in synthetic scene (no camera, no files), paced like a live
-# camera (30 Hz, about 10 s), then a final snapshot and exit.
+# camera (30 Hz, about 10 s), then a final refinement of the map (at most 10 s), a final
+# snapshot and exit.
 #   splatmapd --config deploy/config/synthetic-demo.yaml
 # Lists only what it changes, plus the two keys that make it a demo; every other key keeps its
 # default (deploy/config/splatmapd.yaml lists them all with their meaning).

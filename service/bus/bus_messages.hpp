@@ -58,7 +58,7 @@ struct StatusMessage {
   int64_t publish_dropped = 0;  ///< messages dropped because a publisher fell behind
   int64_t errors = 0;           ///< other errors (bus sends, snapshot writes)
   std::string source;           ///< source name
-  std::string source_state;     ///< "streaming", "ended", "idle", "error"
+  std::string source_state;     ///< "streaming", "refining", "ended", "idle", "error"
 };
 
 /// Largest map a receiver assembles (about 3.7 GB at SH degree 0): a chunk announcing more is

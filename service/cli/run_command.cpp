@@ -44,7 +44,7 @@ struct RunOptions {
   bool oracle_poses = false;  // map at the ground truth (SlamPipeline::set_oracle_poses)
   int eval_every = 5;         // render-quality sample every n-th frame from n/2, plus every
                               // keyframe (0 = off)
-  int final_refine = 0;       // extra mapping iterations over the window at the end
+  int final_refine = -1;      // mapping iterations once the source has ended (-1: the config's)
   double progress_s = 5.0;    // progress line period, seconds (0 = off)
 };
 
@@ -141,27 +141,35 @@ int run_slam(const RunOptions& o) {
   const RunnerStats stats =
       runner.run(g_stop, make_result_callback(o, log, total), on_mapped, on_skip);
   if (stats.stopped) spdlog::warn("stop requested: writing what was processed");
-  const auto t_refine = std::chrono::steady_clock::now();
-  if (o.final_refine > 0) pipeline.refine(o.final_refine, 0.0);
-  const double refine_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_refine).count();
+  ThreadPool both_sides(config->tracking_threads + config->mapping_threads);  // both idle now
+  if (!stats.stopped) {  // a stop request ends the run now, unrefined
+    const auto t_refine = std::chrono::steady_clock::now();
+    pools.lend_mapping(both_sides);
+    log.final_refine_iterations = pipeline.final_refine(g_stop, o.final_refine);
+    pools.return_mapping();
+    log.final_refine_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_refine).count();
+    if (log.final_refine_iterations > 0) {
+      spdlog::info("final refinement: {} iterations over {} keyframes in {:.1f} s",
+                   log.final_refine_iterations, pipeline.kept_keyframes(), log.final_refine_s);
+    }
+  }
 
   apply_keyframe_poses(pipeline, log);
   const std::shared_ptr<const GaussianMap> map = pipeline.map_snapshot();
   const GaussianMap empty_map;
   const GaussianMap& final_map = map ? *map : empty_map;
-  ThreadPool eval_pool(config->tracking_threads + config->mapping_threads);  // both sides idle now
   const nlohmann::json quality =
-      render_quality_json(final_map, log.samples, config->raster, eval_pool);
+      render_quality_json(final_map, log.samples, config->raster, both_sides);
   nlohmann::json summary = make_summary(*config, o.sync_mapping, src.info().name, stats, log,
-                                        final_map, pipeline.last_frame(), refine_s, quality);
+                                        final_map, pipeline.last_frame(), quality);
   if (o.source.spec == "synthetic" && o.source.synthetic.moving_object) {
     summary["masking"]["ghost"] =
         ghost_residue_json(final_map, log.samples, o.source.synthetic, config->processing.width,
-                           config->raster, eval_pool);
+                           config->raster, both_sides);
   }
   const double fps = summary["fps"].get<double>();
-  if (auto e = write_outputs(o, log, final_map, config->raster, eval_pool, summary)) {
+  if (auto e = write_outputs(o, log, final_map, config->raster, both_sides, summary)) {
     spdlog::error("{}", e->to_string());
     return 1;
   }
@@ -216,10 +224,11 @@ void register_run_command(CLI::App& app, int& exit_code) {
                   "Render quality on every n-th frame (from n/2) and every keyframe (0: off)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  cmd->add_option("--final-refine", opts->final_refine,
-                  "Extra mapping iterations over the keyframe window at the end")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
+  cmd->add_option(
+         "--final-refine", opts->final_refine,
+         "Mapping iterations once the source has ended (one view each, from every keyframe held), "
+         "instead of mapping.final_refine_per_keyframe per keyframe held; 0: none")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--progress-s", opts->progress_s, "Progress line period, s (0: off)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();

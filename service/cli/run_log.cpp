@@ -176,7 +176,7 @@ void apply_keyframe_poses(const SlamPipeline& pipeline, RunLog& log) {
 nlohmann::json make_summary(const PipelineConfig& config, bool sync_mapping,
                             const std::string& source_name, const RunnerStats& stats,
                             const RunLog& log, const GaussianMap& map, const ProcessedFrame& last,
-                            double refine_s, const nlohmann::json& quality) {
+                            const nlohmann::json& quality) {
   const double fps = stats.wall_s > 0 ? stats.frames_tracked / stats.wall_s : 0.0;
   nlohmann::json summary = {
       {"source", source_name},
@@ -185,7 +185,7 @@ nlohmann::json make_summary(const PipelineConfig& config, bool sync_mapping,
       {"lost_frames", stats.lost_frames},
       {"wall_s", stats.wall_s},
       {"fps", fps},
-      {"final_refine_s", refine_s},
+      {"final_refine", {{"iterations", log.final_refine_iterations}, {"s", log.final_refine_s}}},
       {"runner", stats_json(stats)},
       {"ate", ate_json(log.ground_truth, log.estimate)},
       {"map_size", map.size()},

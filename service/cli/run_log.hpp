@@ -41,6 +41,8 @@ struct RunLog {
   double cumulative_gaussians = 0.0;  // sum over frames of the tracked map's size
   std::vector<StateMark> states;      // report.png
   OracleErrors oracle;                // --oracle-poses (tracking side)
+  int final_refine_iterations = 0;    // after the source ended (SlamPipeline::final_refine)
+  double final_refine_s = 0.0;
 };
 
 /// Folds one frame's result into the log (tracking side): trajectory, ground truth, timings,
@@ -61,6 +63,6 @@ void apply_keyframe_poses(const SlamPipeline& pipeline, RunLog& log);
 nlohmann::json make_summary(const PipelineConfig& config, bool sync_mapping,
                             const std::string& source_name, const RunnerStats& stats,
                             const RunLog& log, const GaussianMap& map, const ProcessedFrame& last,
-                            double refine_s, const nlohmann::json& quality);
+                            const nlohmann::json& quality);
 
 }  // namespace splatmap::cli

@@ -154,6 +154,11 @@ void visit_pipeline_config_fields(C& c, Visitor&& v) {
   v("mapping.idle_refine", c.mapping.idle_refine,
     "mapping on its own thread: while no keyframe waits, keep optimising the window (random "
     "keyframes, one iteration at a time, each published)");
+  v("mapping.final_refine_per_keyframe", c.mapping.final_refine_per_keyframe,
+    "when a finite source ends: refinement iterations (one view each, drawn from every keyframe "
+    "the mapper holds: window + history) per such keyframe; 0 = off");
+  v("mapping.final_refine_budget_ms", c.mapping.final_refine_budget_ms,
+    "time limit of that refinement; <= 0 = no limit");
   v("mapping.pixel_stride", c.mapping.pixel_stride,
     "optimise on every n-th pixel in x and y (>= 1)");
   v("mapping.color_weight", c.mapping.color_weight, "L1 colour loss weight (GS-SLAM 0.8)");

@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <ctime>
 
@@ -117,6 +118,27 @@ void on_mapped(Daemon::State& s, const MappingResult& m) {
   }
 }
 
+/// Pipeline thread, once a finite source has ended (on_source_end exit or idle): the final
+/// refinement over every keyframe held (SlamPipeline::final_refine), on both sides' threads,
+/// before the final map is published and saved. SIGTERM ends it within one step.
+void final_refine(Daemon::State& s) {
+  SlamPipeline& pipeline = *s.pipeline;  // only this thread replaces it
+  {
+    const std::lock_guard<std::mutex> lock(s.mutex);
+    s.source_state = "refining";
+  }
+  const PipelineConfig& c = s.config.pipeline;
+  spdlog::info("source ended: refining the map over {} keyframes (at most {:.0f} s)",
+               pipeline.kept_keyframes(), c.mapping.final_refine_budget_ms / 1000.0);
+  const auto t0 = std::chrono::steady_clock::now();
+  ThreadPool both_sides(c.tracking_threads + c.mapping_threads);  // tracking has stopped
+  s.pools.lend_mapping(both_sides);
+  const int done = pipeline.final_refine(s.stop, -1, [&s] { s.watchdog.progress(); });
+  s.pools.return_mapping();
+  spdlog::info("final refinement: {} iterations in {:.1f} s", done,
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+}
+
 /// One pass over a source with a fresh pipeline (the first pass may resume a snapshot).
 void run_pass(Daemon::State& s, std::unique_ptr<FrameSource> source, bool first) {
   std::unique_ptr<SemanticPrior> prior;
@@ -149,6 +171,9 @@ void run_pass(Daemon::State& s, std::unique_ptr<FrameSource> source, bool first)
       s.stop, [&](const FrameResult& r, const ProcessedFrame&) { on_frame(s, r); },
       [&](const MappingResult& m) { on_mapped(s, m); },
       [&](int64_t n, const Error& e) { on_skip(s, n, e); });
+  if (!s.stop && !stats.stopped && s.config.on_source_end != OnSourceEnd::kLoop) {
+    final_refine(s);
+  }
   const std::lock_guard<std::mutex> lock(s.mutex);
   s.runner = nullptr;
   s.source = nullptr;

@@ -45,14 +45,20 @@ class ThreadPool final : public Executor {
 };
 
 /// The two pools a SlamPipeline runs on, sized by its config's tracking_threads and
-/// mapping_threads. Must outlive the pipeline.
+/// mapping_threads. Must outlive the pipeline. The mapping side runs on `mapping_side`, which
+/// lend_mapping() points at another executor (e.g. a pool of both sides' threads once tracking
+/// has stopped, for the final refinement) until return_mapping(); call either only while no
+/// mapping runs.
 struct PipelinePools {
   explicit PipelinePools(const PipelineConfig& config)
       : tracking(config.tracking_threads), mapping(config.mapping_threads) {}
-  PipelineExecutors executors() { return {&tracking, &mapping}; }
+  PipelineExecutors executors() { return {&tracking, &mapping_side}; }
+  void lend_mapping(Executor& ex) { mapping_side.retarget(ex); }
+  void return_mapping() { mapping_side.retarget(mapping); }
 
   ThreadPool tracking;
   ThreadPool mapping;
+  ExecutorRef mapping_side{mapping};
 };
 
 }  // namespace splatmap

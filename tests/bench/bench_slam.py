@@ -130,6 +130,12 @@ def make_row(seq, system, out_dir, gt, splatmap, error):
         row.update({k: s.get(k) for k in ("frames", "keyframes", "lost_frames", "wall_s", "fps",
                                           "map_size", "peak_rss_mb", "timings_ms")})
         row["psnr_db"], row["ssim"] = s.get("psnr_db") or {}, s.get("ssim") or {}
+        # The final refinement runs after the source ends (PSNR is of the refined map); fps is
+        # the streaming rate, fps_with_refine counts the refinement's time too.
+        refine = s.get("final_refine") or {}
+        row["refine_s"] = refine.get("s", 0.0)
+        if s.get("wall_s"):
+            row["fps_with_refine"] = (s.get("frames") or 0) / (s["wall_s"] + row["refine_s"])
         ate = s.get("ate") or {}
         row["ate_rmse_cm"] = 100.0 * ate["rmse_m"] if ate.get("rmse_m") is not None else None
     elif error is None:
@@ -182,13 +188,15 @@ def fmt(v, spec=".2f"):
 
 
 def print_table(rows):
-    head = ["sequence", "system", "frames", "ATE cm", "fps", "PSNR dB all/kf/nkf", "SSIM",
+    head = ["sequence", "system", "frames", "ATE cm", "fps", "refine s", "fps w/ refine",
+            "PSNR dB all/kf/nkf", "SSIM",
             "map size", "RSS MB", "ATE target", "fps target", "PSNR target"]
     lines = [head]
     for r in rows:
         p, c = r.get("psnr_db") or {}, r.get("checks") or {}
         cells = [r["sequence"], r["system"] + (" (failed)" if r["error"] else ""),
                  fmt(r.get("frames"), "d"), fmt(r.get("ate_rmse_cm")), fmt(r.get("fps"), ".1f"),
+                 fmt(r.get("refine_s"), ".1f"), fmt(r.get("fps_with_refine"), ".1f"),
                  "/".join(fmt(p.get(k), ".1f") for k in ("all", "keyframes", "non_keyframes")),
                  fmt((r.get("ssim") or {}).get("all"), ".3f"), fmt(r.get("map_size"), "d"),
                  fmt(r.get("peak_rss_mb"), ".0f")]

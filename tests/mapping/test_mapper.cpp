@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -132,6 +133,44 @@ TEST(Mapper, CompactKeepsMapAndOptimiserInStep) {
   EXPECT_EQ(mapper.refine(3, 0.0), 3);
   mapper.compact(std::vector<uint8_t>(mapper.map().size(), 1));
   EXPECT_FALSE(mapper.map().validate().has_value());
+}
+
+// The final refinement (refine_kept) draws its views from the history as well as the window:
+// keyframes that left the window get sharper too, and the window's do not get worse. Measured:
+// history +4.3 to +7.1 dB, window +6.6 / +7.0; drawing from the window only, history -1.1 to
+// +3.3 dB.
+TEST(Mapper, RefineKeptSharpensKeyframesThatLeftTheWindow) {
+  MapperConfig config = test_mapper_config(2);
+  config.window_size = 2;
+  Mapper mapper(config, test_raster_config());
+  std::vector<Keyframe> keyframes;
+  for (int k = 0; k < 6; ++k) {
+    keyframes.push_back(trajectory_keyframe(k, 0.4 * k));
+    mapper.add_keyframe(keyframes.back());
+  }
+  ASSERT_EQ(mapper.window().size(), 2u);
+  ASSERT_EQ(mapper.history().size(), 4u);
+  EXPECT_EQ(mapper.kept_keyframes(), 6u);
+  raster::Rasterizer raster(test_raster_config());
+  auto psnr = [&](const Keyframe& kf) {
+    return render_psnr(render_at(raster, mapper.map(), kf.frame, kf.T_w_c), kf.frame);
+  };
+  std::vector<double> before;
+  for (const Keyframe& kf : keyframes) before.push_back(psnr(kf));
+  EXPECT_EQ(mapper.refine_kept(120, 0.0), 120);
+  for (size_t k = 0; k < keyframes.size(); ++k) {
+    const double after = psnr(keyframes[k]);
+    const bool in_history = k < 4;
+    std::printf("keyframe %zu (%s): PSNR %.2f -> %.2f dB\n", k, in_history ? "history" : "window",
+                before[k], after);
+    if (in_history) {
+      EXPECT_GT(after, before[k] + 3.0) << "keyframe " << k;
+    } else {
+      EXPECT_GT(after, before[k] - 0.3) << "keyframe " << k;
+    }
+  }
+  EXPECT_FALSE(mapper.map().validate().has_value());
+  EXPECT_EQ(mapper.refine_kept(10, 1e-3), 0);  // the budget leaves no room for one iteration
 }
 
 TEST(Mapper, WindowNeverExceedsItsSize) {

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <optional>
 #include <tuple>
@@ -134,6 +136,48 @@ TEST(Pipeline, KeyframePosesAreTheOnesMappingRefined) {
   const auto [moved_on, kept_on] = run(3e-4);
   EXPECT_GE(kept_on, 5);
   EXPECT_EQ(moved_on, kept_on - 1);  // all but the first
+}
+
+// SlamPipeline::final_refine: the config's count (per keyframe held) or an explicit one, in
+// steps of 5 iterations, each published; a stop request ends it after the step it arrives in.
+// On a lent pool larger than the mapping side's own (the service lends both sides' threads),
+// the rasterizer grows its per-worker scratch and the refinement runs the same.
+TEST(Pipeline, FinalRefinementRunsItsCountPublishesEachStepAndStops) {
+  PipelineConfig config = test::fast_pipeline_config();
+  config.mapping.final_refine_per_keyframe = 1.5;
+  config.mapping.final_refine_budget_ms = 0.0;
+  SyntheticSource source = make_source(30);
+  test::PooledPipeline pipeline(config);
+  RgbdFrame frame;
+  while (source.next(frame).status == ReadStatus::kFrame) pipeline.process(frame);
+  const size_t kept = pipeline.kept_keyframes();
+  ASSERT_GE(kept, 4u);
+
+  std::atomic<bool> stop{true};
+  EXPECT_EQ(pipeline.final_refine(stop), 0);
+  stop = false;
+  int steps = 0;
+  auto version = [&] {
+    int64_t v = 0;
+    pipeline.map_snapshot(&v);
+    return v;
+  };
+  const int64_t v0 = version();
+  EXPECT_EQ(pipeline.final_refine(stop, 7, [&] { ++steps; }), 7);
+  EXPECT_EQ(steps, 2);
+  EXPECT_EQ(version(), v0 + 2);
+  EXPECT_EQ(pipeline.final_refine(stop), std::lround(1.5 * static_cast<double>(kept)));
+  EXPECT_EQ(pipeline.final_refine(stop, 100, [&] { stop = true; }), 5);
+
+  stop = false;
+  ThreadPool larger(config.mapping_threads + 2);
+  pipeline.pools.lend_mapping(larger);
+  EXPECT_EQ(pipeline.final_refine(stop, 10), 10);
+  pipeline.pools.return_mapping();
+  EXPECT_FALSE(pipeline.map_snapshot()->validate().has_value());
+  SyntheticSource more = make_source(32);
+  for (int i = 0; i < 31; ++i) more.next(frame);
+  EXPECT_NE(pipeline.process(frame).state, TrackingState::kLost);
 }
 
 // --oracle-poses (SlamPipeline::set_oracle_poses): keyframes are posed at the ground truth

@@ -21,6 +21,7 @@ class PooledPipeline : private PoolsHolder, public SlamPipeline {
   explicit PooledPipeline(const PipelineConfig& config,
                           std::unique_ptr<SemanticPrior> prior = nullptr)
       : PoolsHolder(config), SlamPipeline(config, pools.executors(), std::move(prior)) {}
+  using PoolsHolder::pools;  // e.g. to lend the mapping side a larger pool
 };
 
 }  // namespace splatmap::test
