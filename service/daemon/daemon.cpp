@@ -127,6 +127,8 @@ void final_refine(Daemon::State& s) {
     const std::lock_guard<std::mutex> lock(s.mutex);
     s.source_state = "refining";
   }
+  s.status_now = true;
+  pthread_kill(s.main_thread, SIGUSR1);  // the main loop publishes the new state now
   const PipelineConfig& c = s.config.pipeline;
   spdlog::info("source ended: refining the map over {} keyframes (at most {:.0f} s)",
                pipeline.kept_keyframes(), c.mapping.final_refine_budget_ms / 1000.0);

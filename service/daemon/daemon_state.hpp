@@ -53,6 +53,7 @@ struct Daemon::State {
   std::thread pipeline_thread;
   std::atomic<bool> stop{false};
   std::atomic<bool> pipeline_done{false};
+  std::atomic<bool> status_now{false};       // source_state changed: publish a status now (SIGUSR1)
   std::atomic<bool> pipeline_failed{false};  // the source could not be reopened (loop)
   std::array<std::atomic<bool>, static_cast<size_t>(ErrorCode::kCount)> skip_logged{};
   std::atomic<bool> bus_error_logged{false};

@@ -272,7 +272,7 @@ DaemonClock::time_point run_due_tasks(Daemon::State& s, DaemonClock::time_point 
     release_free_heap();
     s.next_heap_release = now + period_ms(kHeapReleasePeriodS);
   }
-  if (now >= s.next_status) {
+  if (s.status_now.exchange(false) || now >= s.next_status) {
     publish_status(s);
     s.next_status = now + period_ms(s.config.logging.status_period_s);
   }

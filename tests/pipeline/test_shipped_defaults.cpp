@@ -3,7 +3,9 @@
 // same with no optimisation at all (mapping.max_iterations: 0), which must still track every
 // frame because the map is right when it is seeded. Offline (every frame tracked) with mapping in
 // turn (--sync-mapping), so what is measured does not depend on the machine's load; the mapping
-// time budget still applies, as it does for users.
+// time budget still applies, as it does for users. So does the final refinement once the source
+// ends (mapping.final_refine_*: 20 iterations per keyframe held, at most 10 s): PSNR is of the
+// refined map, and what the refinement adds depends on the machine; the floors hold without it.
 //
 // ATE bounds are about 1.3x what was measured here (2-core machine, numbers in each case) and
 // were checked to fail for these deliberate bugs: no constant-velocity prediction, doubled
@@ -79,23 +81,28 @@ void check(const std::string& what, const nlohmann::json& s, const Bounds& b) {
 }
 
 // PSNR depends on how many optimiser iterations the mapping budget affords on this machine at
-// this moment (34.1 dB here at ~2.6 per keyframe, 26.2 dB with none): the floor here holds with
-// none; the fidelity the iterations reach is checked by the next test, budget-free.
+// this moment (before the final refinement: 34.1 dB at ~2.6 per keyframe, 26.2 dB with none;
+// latest, refined: 0.78 cm, 37.1 dB at 1.0 per keyframe): the floor holds with no iterations;
+// the fidelity the iterations reach is checked by the next test, budget-free.
 TEST(ShippedDefaults, SyntheticScene) {
   check("synthetic", run("synthetic", "--source synthetic"), {0.0092, 25.0, 0});
 }
 
-// The shipped iteration count (mapping.max_iterations 30) without the time budget, so the result
-// does not depend on the machine: 150 frames, measured 0.35 cm and 36.8 dB.
+// The shipped iteration counts (mapping.max_iterations 30) without the time budgets (mapping,
+// tracking) and without the (time-limited) final refinement, so the result does not depend on
+// the machine: 150 frames, measured 0.133 cm and 39.86 dB (40.6 dB with a 10 s refinement);
+// never sampling older keyframes: 0.188 cm, 38.93 dB, so the bounds are tight.
 TEST(ShippedDefaults, SyntheticSceneFidelityWithItsIterations) {
   check("synthetic, 150 frames, no mapping budget",
-        run("synthetic_nobudget", "--source synthetic --frames 150", "mapping:\n  budget_ms: 0\n"),
-        {0.0046, 35.0, 0});
+        run("synthetic_nobudget", "--source synthetic --frames 150 --final-refine 0",
+            "mapping:\n  budget_ms: 0\ntracking:\n  budget_ms: 0\n"),
+        {0.0017, 39.4, 0});
 }
 
 // At a fixed 2 iterations per keyframe, budget off: with the budget the noisy scene got 0.6
 // iterations per keyframe when a clean CI ran two slow tests side by side (each backtracking step
-// also renders a history view) and its ATE depended on that (1.85 cm). Measured 1.25 cm, 33.6 dB.
+// also renders a history view) and its ATE depended on that (1.85 cm). Measured 1.25 cm, 33.6 dB
+// (latest, after the final refinement: 1.28 cm, 35.9 dB).
 TEST(ShippedDefaults, SyntheticSceneWithDepthNoise) {
   check("synthetic --depth-noise",
         run("noise", "--source synthetic --depth-noise",
@@ -103,6 +110,7 @@ TEST(ShippedDefaults, SyntheticSceneWithDepthNoise) {
         {0.0165, 25.0, 0});
 }
 
+// Measured 0.50 cm (26.2 dB unrefined); latest 0.57 cm, 36.8 dB after the final refinement.
 TEST(ShippedDefaults, SyntheticSceneWithoutOptimisation) {
   check("synthetic, max_iterations 0",
         run("synthetic_noopt", "--source synthetic", "mapping:\n  max_iterations: 0\n"),
@@ -184,13 +192,27 @@ TEST(ShippedDefaults, PersonFillingTheViewStarvesNothing) {
 }
 
 // PSNR over the pixels the sensor saw (not the undistortion border): measured 20.4 dB here at
-// ~2.3 iterations per keyframe, 18.3 dB with none, so the floor holds whatever the budget
-// affords; 16.2 dB when the border was scored (19.5 when it is seeded but not scored: that is
-// Pipeline.NothingIsSeededWhereTheSensorSawNothing's to catch).
+// ~2.3 iterations per keyframe, 18.3 dB with none, before the final refinement (latest, refined:
+// 1.52 cm, 21.0 dB at 1.5 per keyframe; with max_iterations 0: 1.43 cm, 21.1 dB), so the floor
+// holds whatever the budgets afford; 16.2 dB when the border was scored (19.5 when it is seeded but
+// not scored: that is Pipeline.NothingIsSeededWhereTheSensorSawNothing's to catch).
 TEST(ShippedDefaults, TumSlice) {
   SKIP_WITHOUT_DATA(kTumSlice);
   check("TUM slice", run("tum", "--source tum:" + test::data_path(kTumSlice).string()),
         {0.0205, 17.5, 0});
+}
+
+// The final refinement once the source ends (mapping.final_refine_*), here a fixed 200
+// iterations after budget-free mapping at 3 per keyframe, so the result does not depend on the
+// machine: measured 20.27 dB without it, 21.03 with (11 s on both threads); ATE unchanged.
+TEST(ShippedDefaults, TumSliceFinalRefinementRaisesFidelity) {
+  SKIP_WITHOUT_DATA(kTumSlice);
+  const nlohmann::json s =
+      run("tum_refined", "--final-refine 200 --source tum:" + test::data_path(kTumSlice).string(),
+          "mapping:\n  budget_ms: 0\n  max_iterations: 3\n  final_refine_budget_ms: 0\n");
+  check("TUM slice, 3 iterations per keyframe, final refinement 200", s, {0.0205, 20.75, 0});
+  ASSERT_FALSE(s.is_null());
+  EXPECT_EQ(s.at("final_refine").at("iterations").get<int>(), 200);
 }
 
 TEST(ShippedDefaults, TumSliceWithoutOptimisation) {

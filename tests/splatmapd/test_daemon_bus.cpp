@@ -6,9 +6,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <lcm/lcm-cpp.hpp>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <string>
 
 #include "core/trajectory/trajectory.hpp"
 #include "service/bus/lcm_convert.hpp"
@@ -104,6 +106,17 @@ TEST_F(DaemonBus, LcmCarriesEveryPoseStatusAndTheFinalMap) {
   EXPECT_EQ(last.frame_index, 39);
   EXPECT_EQ(last.frames_skipped, 0);
   EXPECT_EQ(last.source_state, "ended");
+  // The source ended: the map was refined (status "refining" meanwhile) before the final
+  // snapshot, and that refined map is the one published and saved.
+  const std::string log = log_text();
+  EXPECT_NE(log.find("source ended: refining the map over"), std::string::npos) << log;
+  const size_t done = log.find("final refinement: ");
+  ASSERT_NE(done, std::string::npos) << log;
+  EXPECT_GT(std::stoi(log.substr(done + 18)), 0) << log.substr(done, 80);
+  int refining = 0;
+  for (const bus::StatusMessage& m : lcm.statuses) refining += m.source_state == "refining";
+  std::printf("%d of %zu status messages say refining\n", refining, lcm.statuses.size());
+  EXPECT_GE(refining, 1);  // published when the state changes, not only on the period
   EXPECT_EQ(last.map_version, manifest()["map_version"].get<int64_t>());
   EXPECT_GT(last.rss_mib, 10.0);
   EXPECT_EQ(last.map_cap, MapBudgetConfig{}.max_gaussians);  // the shipped cap, in force

@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <string>
+#include <thread>
 
 #include "core/trajectory/trajectory.hpp"
 #include "service/io/map_file.hpp"
@@ -133,6 +135,32 @@ TEST_F(DaemonSignals, SigtermDuringALongWaitForAFrameStopsPromptly) {
   ASSERT_TRUE(code) << "still waiting for the next frame after SIGTERM\n" << log_text();
   EXPECT_EQ(*code, 0) << log_text();
   EXPECT_EQ(latest_manifest()["frame_index"].get<int64_t>(), 0);
+}
+
+// The final refinement once the source ends, made endless here (no time limit, a huge count):
+// SIGTERM ends it within a step, and the refined map is what is saved.
+TEST_F(DaemonSignals, SigtermDuringTheFinalRefinementStopsPromptly) {
+  Settings s = base_settings();
+  s["pipeline.mapping.final_refine_per_keyframe"] = "100000";
+  s["pipeline.mapping.final_refine_budget_ms"] = "0";
+  auto daemon = start_daemon({"--config", write_config(s).string()});
+  ASSERT_TRUE(eventually(
+      [&] { return log_text().find("source ended: refining the map") != std::string::npos; }, 60s))
+      << log_text();
+  std::this_thread::sleep_for(500ms);
+  daemon->signal(SIGTERM);
+  const auto code = daemon->wait_for(20s);
+  ASSERT_TRUE(code) << "still refining after SIGTERM\n" << log_text();
+  EXPECT_EQ(*code, 0) << log_text();
+  const std::string log = log_text();
+  const size_t done = log.find("final refinement: ");
+  ASSERT_NE(done, std::string::npos) << log;
+  EXPECT_GT(std::stoi(log.substr(done + 18)), 0) << log.substr(done, 80);
+  const nlohmann::json manifest = latest_manifest();
+  EXPECT_EQ(manifest["frame_index"].get<int64_t>(), 39);
+  const auto map = read_ply_file(latest_dir() / "map.ply");
+  ASSERT_TRUE(map) << map.error().to_string();
+  EXPECT_EQ(static_cast<int64_t>(map->size()), manifest["map_size"].get<int64_t>());
 }
 
 TEST_F(DaemonSignals, ResumeContinuesFromTheLatestSnapshot) {
