@@ -166,8 +166,9 @@ void publish_status(Daemon::State& s) {
       memory.rasterizers / kMiB, memory.keyframes / kMiB, 100.0 * m.masking.masked_fraction,
       masking_detail(s, m.masking), m.rss_mib, heap_in_use_mib(), m.frames_dropped,
       m.keyframes_dropped, m.publish_dropped, m.frames_skipped, m.errors, m.source_state);
-  s.notifier.status(fmt::format("{} {:.1f} fps, map {} Gaussians, {:.0f} MiB",
-                                tracking_state_name(m.state), m.fps, m.map_size, m.rss_mib));
+  s.notifier.status(fmt::format("{} {:.1f} fps, map {} Gaussians, {:.0f} MiB, source {}",
+                                tracking_state_name(m.state), m.fps, m.map_size, m.rss_mib,
+                                m.source_state));
 }
 
 void publish_map(Daemon::State& s) {

@@ -84,6 +84,8 @@ TEST_F(DaemonSignals, SighupReloadsAndSurvivesABadFile) {
                                              "RELOADING=1", "READY=1",     "STOPPING=1"};
   EXPECT_EQ(kinds, expected);
   EXPECT_FALSE(notify.matching("STATUS=").empty());
+  // The final refinement before idling, as `systemctl status` shows it.
+  EXPECT_FALSE(notify.matching("source refining").empty());
 }
 
 // Frames 1.5 s apart with a 0.5 s stall timeout: the watchdog (every 1/3 of 0.3 s) is fed
