@@ -143,12 +143,10 @@ int run_slam(const RunOptions& o) {
   if (stats.stopped) spdlog::warn("stop requested: writing what was processed");
   ThreadPool both_sides(config->tracking_threads + config->mapping_threads);  // both idle now
   if (!stats.stopped) {  // a stop request ends the run now, unrefined
-    const auto t_refine = std::chrono::steady_clock::now();
-    pools.lend_mapping(both_sides);
-    log.final_refine_iterations = pipeline.final_refine(g_stop, o.final_refine);
-    pools.return_mapping();
-    log.final_refine_s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_refine).count();
+    const FinalRefineResult r =
+        final_refine_on(both_sides, pools, pipeline, g_stop, o.final_refine);
+    log.final_refine_iterations = r.iterations;
+    log.final_refine_s = r.seconds;
     if (log.final_refine_iterations > 0) {
       spdlog::info("final refinement: {} iterations over {} keyframes in {:.1f} s",
                    log.final_refine_iterations, pipeline.kept_keyframes(), log.final_refine_s);

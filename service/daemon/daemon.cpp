@@ -132,13 +132,10 @@ void final_refine(Daemon::State& s) {
   const PipelineConfig& c = s.config.pipeline;
   spdlog::info("source ended: refining the map over {} keyframes (at most {:.0f} s)",
                pipeline.kept_keyframes(), c.mapping.final_refine_budget_ms / 1000.0);
-  const auto t0 = std::chrono::steady_clock::now();
   ThreadPool both_sides(c.tracking_threads + c.mapping_threads);  // tracking has stopped
-  s.pools.lend_mapping(both_sides);
-  const int done = pipeline.final_refine(s.stop, -1, [&s] { s.watchdog.progress(); });
-  s.pools.return_mapping();
-  spdlog::info("final refinement: {} iterations in {:.1f} s", done,
-               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  const FinalRefineResult r =
+      final_refine_on(both_sides, s.pools, pipeline, s.stop, -1, [&s] { s.watchdog.progress(); });
+  spdlog::info("final refinement: {} iterations in {:.1f} s", r.iterations, r.seconds);
 }
 
 /// One pass over a source with a fresh pipeline (the first pass may resume a snapshot).

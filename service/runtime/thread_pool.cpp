@@ -1,6 +1,7 @@
 #include "service/runtime/thread_pool.hpp"
 
 #include <algorithm>
+#include <chrono>
 
 namespace splatmap {
 namespace {
@@ -72,6 +73,18 @@ void ThreadPool::worker_loop(int index) {
       done_.notify_one();
     }
   }
+}
+
+FinalRefineResult final_refine_on(Executor& ex, PipelinePools& pools, SlamPipeline& pipeline,
+                                  const std::atomic<bool>& stop, int iterations,
+                                  const std::function<void()>& on_step) {
+  const auto t0 = std::chrono::steady_clock::now();
+  pools.lend_mapping(ex);
+  FinalRefineResult r;
+  r.iterations = pipeline.final_refine(stop, iterations, on_step);
+  pools.return_mapping();
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
 }
 
 }  // namespace splatmap

@@ -8,6 +8,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <functional>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -60,5 +61,16 @@ struct PipelinePools {
   ThreadPool mapping;
   ExecutorRef mapping_side{mapping};
 };
+
+struct FinalRefineResult {
+  int iterations = 0;
+  double seconds = 0.0;
+};
+
+/// SlamPipeline::final_refine (arguments as there) with the mapping side lent `ex` for the call
+/// (e.g. a pool of both sides' threads: tracking has stopped). Returns iterations and seconds.
+FinalRefineResult final_refine_on(Executor& ex, PipelinePools& pools, SlamPipeline& pipeline,
+                                  const std::atomic<bool>& stop, int iterations = -1,
+                                  const std::function<void()>& on_step = {});
 
 }  // namespace splatmap
