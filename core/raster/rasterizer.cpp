@@ -279,12 +279,10 @@ const RenderOutput& Rasterizer::forward(const GaussianMap& map, const RenderView
     ctx.pixel_selected = w.pixel_selected.data();
   }
   w.contribution_slots.resize(w.bins.entry_tile.size());
-  // One scratch per worker; the executor may have grown since construction (ExecutorRef).
-  const auto workers = static_cast<size_t>(w.executor->concurrency());
-  if (w.scratch.size() < workers) w.scratch.resize(workers);
+  std::vector<TileScratch>& scratch = w.scratch_for(*w.executor);
   for_each_dynamic(*w.executor, w.num_tiles, [&](int64_t tile, int worker) {
-    rasterize_tile_forward(ctx, static_cast<int>(tile), w.scratch[static_cast<size_t>(worker)],
-                           w.out, w.contribution_slots.data());
+    rasterize_tile_forward(ctx, static_cast<int>(tile), scratch[static_cast<size_t>(worker)], w.out,
+                           w.contribution_slots.data());
   });
   // Per-Gaussian statistics, summed over the Gaussian's entries in tile order.
   for_each_blocked(*w.executor, static_cast<int64_t>(w.listed_ids.size()), kGaussianBlock,

@@ -89,11 +89,10 @@ void Rasterizer::backward(const RenderGradInput& grad_in, RenderGradients& grads
   }
 
   w.grad_slots.resize(w.bins.entry_tile.size() * kGradSlotSize);
-  SPLATMAP_CHECK(w.scratch.size() >= static_cast<size_t>(ex.concurrency()),
-                 "Rasterizer::backward: executor grew since the forward pass");
+  std::vector<TileScratch>& scratch = w.scratch_for(ex);
   for_each_dynamic(ex, w.num_tiles, [&](int64_t tile, int worker) {
     rasterize_tile_backward(w.ctx, static_cast<int>(tile), grad_in, w.out,
-                            w.scratch[static_cast<size_t>(worker)], w.grad_slots.data());
+                            scratch[static_cast<size_t>(worker)], w.grad_slots.data());
   });
 
   // Blocks of Gaussians in index order (fixed, so the pose sum order is too). Unlisted ones

@@ -40,10 +40,18 @@ struct RasterWorkspace {
   std::vector<uint8_t> pixel_selected;    // [H, W] (pixel subset only)
   std::vector<float> contribution_slots;  // [E] by entry (Gaussian-major)
   std::vector<float> grad_slots;          // [E, kGradSlotSize] by entry (Gaussian-major)
-  std::vector<TileScratch> scratch;       // [executor->concurrency()]
+  std::vector<TileScratch> scratch;       // [>= ex.concurrency()], see scratch_for()
   std::vector<double> pose_blocks;        // [blocks, 6]
   RenderOutput out;
   Executor* executor = nullptr;  // given to the Rasterizer (core starts no threads)
+
+  /// One scratch per worker of `ex`, grown if the executor has grown since the last pass (an
+  /// ExecutorRef lent a larger pool).
+  std::vector<TileScratch>& scratch_for(const Executor& ex) {
+    const auto workers = static_cast<size_t>(ex.concurrency());
+    if (scratch.size() < workers) scratch.resize(workers);
+    return scratch;
+  }
 };
 
 struct Rasterizer::Workspace : RasterWorkspace {};
