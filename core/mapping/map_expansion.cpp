@@ -4,6 +4,8 @@
 #include <cmath>
 #include <vector>
 
+#include "core/common/check.hpp"
+
 namespace splatmap {
 namespace {
 
@@ -60,8 +62,13 @@ int64_t expansion_skip_mask(const raster::RenderOutput& render, const ProcessedF
 
 /// Bilateral filter of inverse depth over valid pixels (holes neither take nor give a value):
 /// out(p) = 1 / (sum_q w_pq / z_q / sum_q w_pq), w_pq = exp(-|p - q|^2 / 2 s_px^2
-/// - (1/z_p - 1/z_q)^2 / 2 s_inv^2) over the (2 r + 1)^2 window.
-void smooth_depth_for_seeding(const cv::Mat& depth_m, double sigma_inv_m, cv::Mat& out) {
+/// - (1/z_p - 1/z_q)^2 / 2 s_inv^2) over the (2 r + 1)^2 window; on the seeding grid only when
+/// `stride` > 1 (see the header).
+void smooth_depth_for_seeding(const cv::Mat& depth_m, double sigma_inv_m, cv::Mat& out, int stride,
+                              const cv::Mat& skip) {
+  SPLATMAP_CHECK(stride >= 1, "smooth_depth_for_seeding: stride must be >= 1");
+  SPLATMAP_CHECK(skip.empty() || (skip.type() == CV_8UC1 && skip.size() == depth_m.size()),
+                 "smooth_depth_for_seeding: skip differs from the depth image");
   const int r = kSmoothingRadiusPx;
   float spatial[2 * kSmoothingRadiusPx + 1][2 * kSmoothingRadiusPx + 1];
   for (int dy = -r; dy <= r; ++dy) {
@@ -71,11 +78,25 @@ void smooth_depth_for_seeding(const cv::Mat& depth_m, double sigma_inv_m, cv::Ma
     }
   }
   const float k_range = static_cast<float>(-0.5 / (sigma_inv_m * sigma_inv_m));
-  out.create(depth_m.size(), CV_32FC1);
-  for (int y = 0; y < depth_m.rows; ++y) {
+  // A grid pixel is read by seeding when it or one of its 4 grid neighbours seeds.
+  auto seeds = [&](int x, int y) {
+    return x >= 0 && y >= 0 && x < skip.cols && y < skip.rows && skip.ptr<uint8_t>(y)[x] == 0;
+  };
+  auto needed = [&](int x, int y) {
+    return skip.empty() || seeds(x, y) || seeds(x - stride, y) || seeds(x + stride, y) ||
+           seeds(x, y - stride) || seeds(x, y + stride);
+  };
+  if (stride > 1) {
+    depth_m.copyTo(out);
+  } else {
+    out.create(depth_m.size(), CV_32FC1);
+  }
+  const int first = stride / 2;
+  for (int y = first; y < depth_m.rows; y += stride) {
     const float* d = depth_m.ptr<float>(y);
     float* o = out.ptr<float>(y);
-    for (int x = 0; x < depth_m.cols; ++x) {
+    for (int x = first; x < depth_m.cols; x += stride) {
+      if (stride > 1 && !needed(x, y)) continue;
       o[x] = 0.0f;
       if (!(d[x] > 0.0f)) continue;
       const float inv = 1.0f / d[x];
@@ -101,7 +122,7 @@ int64_t seed_keyframe(const Keyframe& keyframe, const DepthSeedingConfig& seedin
   cv::compare(keyframe.expand_mask(), 0.5, f.mask, cv::CMP_LT);  // M_expand (dynamic_masks.hpp)
   if (smoothing_inv_m > 0.0) {
     cv::Mat smoothed;
-    smooth_depth_for_seeding(f.depth_m, smoothing_inv_m, smoothed);
+    smooth_depth_for_seeding(f.depth_m, smoothing_inv_m, smoothed, seeding.pixel_stride, skip);
     f.depth_m = smoothed;
   }
   return seed_gaussians_from_depth(f, keyframe.T_w_c, seeding, keyframe.id, map, skip);

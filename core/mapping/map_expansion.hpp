@@ -35,8 +35,13 @@ int64_t expansion_skip_mask(const raster::RenderOutput& render, const ProcessedF
 /// Edge-preserving smoothing of a depth image for seeding: a 5x5 bilateral filter on inverse depth
 /// (spatial sigma 2 px, range sigma sigma_inv_m in 1/m) over valid pixels; holes (0) stay holes
 /// and give nothing to their neighbours. A plane is linear in inverse depth across the image, so
-/// it comes out unchanged away from its border. out [H, W] CV_32FC1.
-void smooth_depth_for_seeding(const cv::Mat& depth_m, double sigma_inv_m, cv::Mat& out);
+/// it comes out unchanged away from its border. out [H, W] CV_32FC1. With stride > 1 only the
+/// pixels seeding reads are filtered (the grid x, y = stride / 2 + k stride, and there only where
+/// the pixel or one of its 4 grid neighbours seeds: skip 0, or any when skip is empty); the others
+/// keep their input depth. On a later keyframe few pixels seed, so this costs a few percent of
+/// filtering the whole image, and the values seeding reads are the same.
+void smooth_depth_for_seeding(const cv::Mat& depth_m, double sigma_inv_m, cv::Mat& out,
+                              int stride = 1, const cv::Mat& skip = cv::Mat());
 
 /// Seeds Gaussians from the keyframe's depth at its pose where skip is 0 (empty skip = all
 /// pixels); pixels masked in keyframe.expand_mask() (< 0.5) never seed. With smoothing_inv_m > 0

@@ -226,6 +226,50 @@ TEST(MapExpansion, SeedDepthSmoothingKeepsEdgesAndHoles) {
   }
 }
 
+// Filtering only the seeding grid (and there only where seeding reads) gives the full filter's
+// values there and leaves every other pixel at its input depth.
+TEST(MapExpansion, SeedDepthSmoothingOnTheGridMatchesTheFullFilterWhereSeedingReads) {
+  cv::Mat depth(41, 57, CV_32FC1);
+  cv::Mat skip(depth.size(), CV_8UC1);
+  cv::RNG rng(5);
+  for (int y = 0; y < depth.rows; ++y) {
+    for (int x = 0; x < depth.cols; ++x) {
+      depth.at<float>(y, x) = rng.uniform(0.0, 1.0) < 0.1
+                                  ? 0.0f
+                                  : (x < 30 ? 1.5f : 2.5f) + static_cast<float>(rng.gaussian(0.01));
+      skip.at<uint8_t>(y, x) = rng.uniform(0.0, 1.0) < 0.9 ? 255 : 0;
+    }
+  }
+  cv::Mat full, grid, grid_all;
+  smooth_depth_for_seeding(depth, 0.005, full);
+  const int stride = 2;
+  smooth_depth_for_seeding(depth, 0.005, grid, stride, skip);
+  smooth_depth_for_seeding(depth, 0.005, grid_all, stride, cv::Mat());
+  auto seeds = [&](int x, int y) {
+    return x >= 0 && y >= 0 && x < skip.cols && y < skip.rows && skip.at<uint8_t>(y, x) == 0;
+  };
+  int read = 0, kept = 0;
+  for (int y = 0; y < depth.rows; ++y) {
+    for (int x = 0; x < depth.cols; ++x) {
+      const bool on_grid = x % stride == stride / 2 && y % stride == stride / 2;
+      const bool read_by_seeding =
+          on_grid && (seeds(x, y) || seeds(x - stride, y) || seeds(x + stride, y) ||
+                      seeds(x, y - stride) || seeds(x, y + stride));
+      if (read_by_seeding) {
+        EXPECT_EQ(grid.at<float>(y, x), full.at<float>(y, x)) << x << "," << y;
+        ++read;
+      } else {
+        EXPECT_EQ(grid.at<float>(y, x), depth.at<float>(y, x)) << x << "," << y;
+        ++kept;
+      }
+      EXPECT_EQ(grid_all.at<float>(y, x), on_grid ? full.at<float>(y, x) : depth.at<float>(y, x))
+          << x << "," << y;
+    }
+  }
+  EXPECT_GT(read, 50);
+  EXPECT_GT(kept, read);
+}
+
 TEST(MapExpansion, SkipMaskSeedsHolesNewSurfacesAndWrongColours) {
   // 7 pixels: hole, surface in front, wrong colour, fine, render in front, no depth, masked.
   ProcessedFrame f;
