@@ -23,6 +23,30 @@ Error bad(const std::string& field, const std::string& bound, double value) {
                "raster." + field + " must be " + bound + ", got " + std::to_string(value)};
 }
 
+/// False only when the support of a Gaussian at camera point p_c (z >= near) cannot reach the
+/// image, checked before its covariance is built (most of a room's map is outside the view).
+/// support_pixel_rect's half-width is sqrt(q xx) with xx = |T_0 M|^2 + low_pass, T_0 = J_0 W
+/// (W a rotation, so |T_0|^2 = J_00^2 + J_02^2 = (fx / z)^2 (1 + ux^2) with |ux| <= lim_x) and
+/// M = R diag(s) (singular values s), so xx <= (fx / z)^2 (1 + lim_x^2) s_max^2 + low_pass; the
+/// same for y. A margin (1 % and 1 px) covers float rounding, so a Gaussian culled here is one
+/// whose rect would be empty: renders are unchanged.
+bool may_reach_image(const ViewParamsT<float>& view, const Eigen::Vector3f& p_c,
+                     const float* log_scale, double q, int width, int height) {
+  constexpr double kRelMargin = 1.01, kPxMargin = 1.0;
+  const double s_max =
+      std::exp(static_cast<double>(std::max({log_scale[0], log_scale[1], log_scale[2]})));
+  const double inv_z = 1.0 / static_cast<double>(p_c.z());
+  const double lim_x = view.lim_x, lim_y = view.lim_y;
+  const double fx_z = view.fx * inv_z, fy_z = view.fy * inv_z;
+  const double xx = fx_z * fx_z * (1.0 + lim_x * lim_x) * s_max * s_max + view.low_pass_px2;
+  const double yy = fy_z * fy_z * (1.0 + lim_y * lim_y) * s_max * s_max + view.low_pass_px2;
+  const double ex = kRelMargin * std::sqrt(q * xx) + kPxMargin;
+  const double ey = kRelMargin * std::sqrt(q * yy) + kPxMargin;
+  const double u = view.fx * p_c.x() * inv_z + view.cx;
+  const double v = view.fy * p_c.y() * inv_z + view.cy;
+  return u + ex >= 0.0 && u - ex <= width - 1.0 && v + ey >= 0.0 && v - ey <= height - 1.0;
+}
+
 /// Projects Gaussian g; returns its number of listed tiles (0 = culled). Writes proj, ellipse
 /// and the first kCachedTiles hit tiles.
 int project_one(const GaussianMap& map, const RasterConfig& cfg, const ViewParamsT<float>& view,
@@ -33,11 +57,15 @@ int project_one(const GaussianMap& map, const RasterConfig& cfg, const ViewParam
   if (!(p_c.z() >= cfg.near_m)) return 0;
   const double o = 1.0 / (1.0 + std::exp(-static_cast<double>(map.opacity_logits()[g])));
   if (o < cfg.alpha_min) return 0;
+  const double q_max = 2.0 * std::log(o / cfg.alpha_min);
+  if (!may_reach_image(view, p_c, &map.log_scales()[3 * g], q_max * (1.0 + kBinningSlack),
+                       ctx.width, ctx.height)) {
+    return 0;
+  }
   const Eigen::Matrix3f M = covariance<float>(&map.quats()[4 * g], &map.log_scales()[3 * g]).M;
   const ProjectionT<float> pr = project(view, p_c, M);
   const Eigen::Matrix2d cov2d = pr.cov2d.cast<double>();
   if (!(cov2d.determinant() > 0.0)) return 0;
-  const double q_max = 2.0 * std::log(o / cfg.alpha_min);
   ellipse = {pr.mean2d.x(),  pr.mean2d.y(),  pr.conic(0, 0),
              pr.conic(0, 1), pr.conic(1, 1), q_max * (1.0 + kBinningSlack)};
   const PixelRect rect =

@@ -38,6 +38,25 @@ TEST(RasterForward, MatchesReferenceOnRandomScenes) {
   }
 }
 
+// Most Gaussians outside a cropped view, large ones reaching in across its border: the cull
+// before the covariance (rasterizer.cpp, may_reach_image) must drop none the reference draws.
+TEST(RasterForward, MatchesReferenceWithMostGaussiansOffTheImage) {
+  for (uint32_t seed = 1; seed <= 6; ++seed) {
+    RandomSceneOptions opt;
+    opt.num_gaussians = 200;
+    opt.max_scale_m = 0.6;
+    RasterScene scene = make_random_scene(opt, seed);
+    // A 20x16 window of the 64x48 image, in a different place per seed.
+    scene.camera.width = 20;
+    scene.camera.height = 16;
+    scene.camera.cx -= 6.0 * static_cast<double>(seed % 4);
+    scene.camera.cy -= 5.0 * static_cast<double>(seed % 3);
+    const std::string what = "crop, seed " + std::to_string(seed);
+    expect_matches_reference(scene, raster::RasterConfig{}, {}, what);
+    expect_matches_reference(scene, fd_config(), {}, what + " small alpha_min");
+  }
+}
+
 TEST(RasterForward, MatchesReferenceOnRoomScene) {
   const RasterScene scene = make_room_scene(3000, 160, 120, 11);
   expect_matches_reference(scene, raster::RasterConfig{}, {}, "room 160x120");
