@@ -22,7 +22,9 @@ if [ ! -f "$BUILD/build.ninja" ]; then
   CC=clang-14 CXX=clang++-14 cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DSPLATMAP_BUILD_TESTS=OFF -DSPLATMAP_FUZZ=ON >/dev/null
 fi
-ninja -C "$BUILD" fuzz_seeds "${HARNESSES[@]/#/fuzz_}" >/dev/null
+# One build at a time in a tree: two fuzz.sh runs started together (one harness each, on two
+# cores) would otherwise run two ninjas in the same directory.
+flock "$BUILD/.build.lock" ninja -C "$BUILD" fuzz_seeds "${HARNESSES[@]/#/fuzz_}" >/dev/null
 
 CORPUS="$BUILD/corpus"
 "$BUILD/tests/fuzz/fuzz_seeds" "$CORPUS"
