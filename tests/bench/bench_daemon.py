@@ -139,7 +139,7 @@ def run_daemon(a, rep, work, config):
     for line in log_path.read_text().splitlines():
         if "] ready: " in line:
             ready = log_time(line)
-        elif "] source ended" in line:
+        elif "] source ended" in line and ended is None:  # the first: refinement follows
             ended = log_time(line)
         m = STATUS.search(line)
         if m:

@@ -113,7 +113,7 @@ def run_daemon(a, busy, work, gt):
     for line in log_path.read_text().splitlines():
         if "] ready: " in line:
             ready = log_time(line)
-        elif "] source ended" in line:
+        elif "] source ended" in line and ended is None:  # the first: refinement follows
             ended = log_time(line)
         segments += bool(SEGMENT.search(line))
         if "tracking " in line and " at frame " in line or "[warning]" in line or "[error]" in line:
