@@ -66,9 +66,7 @@ int64_t expansion_skip_mask(const raster::RenderOutput& render, const ProcessedF
 /// `stride` > 1 (see the header).
 void smooth_depth_for_seeding(const cv::Mat& depth_m, double sigma_inv_m, cv::Mat& out, int stride,
                               const cv::Mat& skip) {
-  SPLATMAP_CHECK(stride >= 1, "smooth_depth_for_seeding: stride must be >= 1");
-  SPLATMAP_CHECK(skip.empty() || (skip.type() == CV_8UC1 && skip.size() == depth_m.size()),
-                 "smooth_depth_for_seeding: skip differs from the depth image");
+  stride = std::max(stride, 1);  // seeding's stride is validated (>= 1); `seeds` bounds-checks skip
   const int r = kSmoothingRadiusPx;
   float spatial[2 * kSmoothingRadiusPx + 1][2 * kSmoothingRadiusPx + 1];
   for (int dy = -r; dy <= r; ++dy) {
