@@ -95,6 +95,7 @@ MapEdit make_edit(const GaussianMap& map, const GaussianGeometry& g, const Group
         edit.added.sh_rest()[rest * o + r] += w * map.sh_rest()[rest * i + r];
       }
       s.times_seen[o] = std::max(s.times_seen[o], src.times_seen[i]);
+      s.optimised_steps[o] = std::max(s.optimised_steps[o], src.optimised_steps[i]);
       s.contribution_sum[o] += src.contribution_sum[i];
       s.max_radius_px[o] = std::max(s.max_radius_px[o], src.max_radius_px[i]);
       s.created_frame[o] = std::min(s.created_frame[o], src.created_frame[i]);

@@ -31,6 +31,7 @@ float logit(float p) {
 
 void GaussianStats::resize(size_t n) {
   times_seen.resize(n, 0);
+  optimised_steps.resize(n, 0);
   contribution_sum.resize(n, 0.0f);
   max_radius_px.resize(n, 0.0f);
   created_frame.resize(n, 0);
@@ -49,6 +50,7 @@ void GaussianMap::reserve(size_t n) {
   sh_dc_.reserve(3 * n);
   sh_rest_.reserve(sh_rest_stride() * n);
   stats_.times_seen.reserve(n);
+  stats_.optimised_steps.reserve(n);
   stats_.contribution_sum.reserve(n);
   stats_.max_radius_px.reserve(n);
   stats_.created_frame.reserve(n);
@@ -108,6 +110,7 @@ void GaussianMap::append(const GaussianMap& other) {
   cat(sh_dc_, other.sh_dc_);
   cat(sh_rest_, other.sh_rest_);
   cat(stats_.times_seen, other.stats_.times_seen);
+  cat(stats_.optimised_steps, other.stats_.optimised_steps);
   cat(stats_.contribution_sum, other.stats_.contribution_sum);
   cat(stats_.max_radius_px, other.stats_.max_radius_px);
   cat(stats_.created_frame, other.stats_.created_frame);
@@ -115,7 +118,7 @@ void GaussianMap::append(const GaussianMap& other) {
 }
 
 size_t GaussianMap::bytes_per_gaussian() const {
-  return sizeof(float) * (3 + 3 + 4 + 1 + 3 + sh_rest_stride()) + sizeof(uint32_t) +
+  return sizeof(float) * (3 + 3 + 4 + 1 + 3 + sh_rest_stride()) + 2 * sizeof(uint32_t) +
          2 * sizeof(float) + sizeof(int64_t) + sizeof(uint8_t);
 }
 
@@ -133,6 +136,7 @@ std::vector<int32_t> GaussianMap::compact(const std::vector<uint8_t>& keep) {
   apply_remap(remap, 3, sh_dc_);
   apply_remap(remap, sh_rest_stride(), sh_rest_);
   apply_remap(remap, 1, stats_.times_seen);
+  apply_remap(remap, 1, stats_.optimised_steps);
   apply_remap(remap, 1, stats_.contribution_sum);
   apply_remap(remap, 1, stats_.max_radius_px);
   apply_remap(remap, 1, stats_.created_frame);
@@ -145,8 +149,9 @@ Status GaussianMap::validate() const {
   const bool sizes_ok = means_.size() == 3 * n && log_scales_.size() == 3 * n &&
                         quats_.size() == 4 * n && sh_dc_.size() == 3 * n &&
                         sh_rest_.size() == sh_rest_stride() * n && stats_.times_seen.size() == n &&
-                        stats_.contribution_sum.size() == n && stats_.max_radius_px.size() == n &&
-                        stats_.created_frame.size() == n && stats_.depth_guessed.size() == n;
+                        stats_.optimised_steps.size() == n && stats_.contribution_sum.size() == n &&
+                        stats_.max_radius_px.size() == n && stats_.created_frame.size() == n &&
+                        stats_.depth_guessed.size() == n;
   if (!sizes_ok) {
     return Error{ErrorCode::kInvalidArgument,
                  "GaussianMap arrays disagree in size (N = " + std::to_string(n) + ")"};

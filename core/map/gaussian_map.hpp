@@ -47,10 +47,11 @@ struct GaussianParams {
 
 /// Per-Gaussian bookkeeping for densification, pruning and compaction (one entry per Gaussian).
 struct GaussianStats {
-  std::vector<uint32_t> times_seen;     ///< [N] number of frames in which the Gaussian was visible
-  std::vector<float> contribution_sum;  ///< [N] accumulated alpha-blending weight over frames
-  std::vector<float> max_radius_px;     ///< [N] largest projected radius seen, pixels
-  std::vector<int64_t> created_frame;   ///< [N] index of the frame that created the Gaussian
+  std::vector<uint32_t> times_seen;  ///< [N] number of frames in which the Gaussian was visible
+  std::vector<uint32_t> optimised_steps;  ///< [N] mapping optimiser steps it took part in
+  std::vector<float> contribution_sum;    ///< [N] accumulated alpha-blending weight over frames
+  std::vector<float> max_radius_px;       ///< [N] largest projected radius seen, pixels
+  std::vector<int64_t> created_frame;     ///< [N] index of the frame that created the Gaussian
   /// [N] 1 if seeded at a guessed depth (a hole without observed depth): colour only, so
   /// tracking leaves it out of its renders.
   std::vector<uint8_t> depth_guessed;

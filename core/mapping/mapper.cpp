@@ -227,6 +227,8 @@ double Mapper::optimise_step(Keyframe& kf, StepMode mode, bool backtrack_view) {
       static_cast<float>(config_.lr_sh_dc)};
   opt.adam.resize(map_.size());
   opt.adam.step(opt.grads, opt.active, rates, *executor_, map_);
+  std::vector<uint32_t>& steps = map_.stats().optimised_steps;
+  for (size_t i = 0; i < map_.size(); ++i) steps[i] += opt.active[i] != 0 ? 1 : 0;
   return image + iso;
 }
 

@@ -12,6 +12,7 @@
 // entry, stored Gaussian-major (ctx.tile_entry), so the caller sums each Gaussian's slots
 // contiguously in tile order and nothing depends on the thread count.
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -76,16 +77,19 @@ struct TileContext {
   const int32_t* tile_start = nullptr;      // [tiles + 1] list range of each tile
   const int32_t* tile_gauss = nullptr;      // [E] Gaussian index at each list position
   const int32_t* tile_entry = nullptr;      // [E] entry index (Gaussian-major) at each position
+  const float* radius_px = nullptr;         // [N] support radius (RenderOutput::radius_px)
   const uint8_t* pixel_selected = nullptr;  // [H, W] 1 = render; nullptr = all pixels
   int width = 0, height = 0, tiles_x = 0;
   float alpha_max = 0, transmittance_min = 0;
   float background[3] = {0, 0, 0};
-  bool avx2 = false;  // the AVX2 kernel (only where tile_kernel_available(TileKernel::kAvx2))
+  bool avx2 = false;     // the AVX2 kernel (only where tile_kernel_available(TileKernel::kAvx2))
+  bool surface = false;  // Blend::kSurface (portable loop, forward only)
 };
 
 /// One tile's Gaussians as contiguous arrays (entry order = depth order).
 struct TileGaussians {
   std::vector<float> mx, my, a, b, c, op, q_max, r, g, bl, z, gx, gy;  // [n]
+  std::vector<float> reach;             // [n] half the support box's larger side + 1, px
   std::vector<int32_t> x0, x1, y0, y1;  // [n] support bbox in tile pixels, clipped to the tile
 
   void load(const TileContext& ctx, int tile);
@@ -100,6 +104,8 @@ struct TileScratch {
   alignas(64) float aux[2][kTilePixels];   // backward: v_O and the back-to-front sum P
   alignas(64) int32_t alive[kTilePixels];  // forward: still compositing
   alignas(64) int32_t last[kTilePixels];   // list entries up to the last added one
+  alignas(64) int32_t solid[kTilePixels];  // Blend::kSurface forward: the surface is solid
+  alignas(64) int32_t first[kTilePixels];  // Blend::kSurface: entry that last started it
   int32_t seg_count[kTileSegs];            // forward: alive pixels; backward: max of last
 };
 
@@ -115,6 +121,11 @@ void rasterize_tile_backward(const TileContext& ctx, int tile, const RenderGradI
 
 /// q = a dx^2 + 2 b dx dy + c dy^2 as (a dx + 2 b dy) dx + c dy^2, with the per-row terms
 /// b2dy = 2 b dy and cdy2 = c dy^2; forward and backward use this same expression.
+/// Surface depth of a pixel with no surface yet (finite, so the band arithmetic stays finite).
+inline constexpr float kNoSurface = 1e30f;
+/// The band of Blend::kSurface around a surface at depth z, metres.
+inline float surface_band(float z) { return std::max(kSurfaceBandMinM, kSurfaceBandRel * z); }
+
 inline float quad_form(float a, float b2dy, float cdy2, float dx) {
   return (a * dx + b2dy) * dx + cdy2;
 }

@@ -117,8 +117,12 @@ ViewParamsT<S> make_view(const RenderView& v, const RasterConfig& cfg) {
   return p;
 }
 
-void resize_output(RenderOutput& out, int width, int height, size_t n) {
+void resize_output(RenderOutput& out, int width, int height, size_t n, bool surface) {
   const size_t pixels = static_cast<size_t>(width) * static_cast<size_t>(height);
+  const size_t surface_pixels = surface ? pixels : 0;
+  out.surface_first.resize(surface_pixels);
+  out.surface_depth.resize(surface_pixels);
+  out.surface_weight.resize(surface_pixels);
   out.width = width;
   out.height = height;
   out.color.resize(3 * pixels);
@@ -195,6 +199,7 @@ void project_and_bin(const GaussianMap& map, const RasterConfig& cfg, RasterWork
   ctx.tile_start = w.bins.tile_start.data();
   ctx.tile_gauss = w.bins.tile_gauss.data();
   ctx.tile_entry = w.bins.tile_entry.data();
+  ctx.radius_px = w.out.radius_px.data();
 }
 
 }  // namespace
@@ -260,7 +265,8 @@ size_t Rasterizer::workspace_bytes() const {
          b(w.sort_buffers.keys_tmp) + b(w.sort_buffers.ids_tmp) + b(w.sort_buffers.hist) +
          b(w.pixel_selected) + b(w.contribution_slots) + b(w.grad_slots) + b(w.pose_blocks) +
          b(o.color) + b(o.depth) + b(o.alpha) + b(o.final_transmittance) + b(o.last_contributor) +
-         b(o.visible) + b(o.contribution) + b(o.radius_px);
+         b(o.visible) + b(o.contribution) + b(o.radius_px) + b(o.surface_first) +
+         b(o.surface_depth) + b(o.surface_weight);
 }
 
 const RenderOutput& Rasterizer::forward(const GaussianMap& map, const RenderView& view,
@@ -282,8 +288,9 @@ const RenderOutput& Rasterizer::forward(const GaussianMap& map, const RenderView
   ctx.alpha_max = config_.alpha_max;
   ctx.transmittance_min = config_.transmittance_min;
   ctx.avx2 = resolve_tile_kernel(config_.kernel) == TileKernel::kAvx2;
+  ctx.surface = config_.blend == Blend::kSurface;
   for (int k = 0; k < 3; ++k) ctx.background[k] = view.background[k];
-  resize_output(w.out, width, height, n);
+  resize_output(w.out, width, height, n, ctx.surface);
 
   // Gaussians in use, in increasing index order (depth ties then keep the lower index first).
   if (subset.gaussian_ids.empty()) {

@@ -67,6 +67,36 @@ bool tile_kernel_available(TileKernel kernel);
 /// The path kAuto picks here; any other value as given.
 TileKernel resolve_tile_kernel(TileKernel kernel);
 
+/// How the Gaussians on a pixel combine.
+enum class Blend {
+  /// Front-to-back alpha compositing in centre-depth order (3DGS); differentiable.
+  kComposite,
+  /// The front surface of each pixel, order-independent within it. In centre-depth order, the
+  /// first Gaussian at the pixel starts its surface at its per-pixel depth z_s; one with
+  /// alpha >= kSurfaceSolidAlpha starts it again if it lies in front by more than the band, or
+  /// behind by more while the surface holds no such (solid) Gaussian yet (edge spill in front
+  /// of a surface). The members, the Gaussians from the last start on whose per-pixel depth is
+  /// within the band of z_s, give O = 1 - prod(1 - alpha_i) and C = O sum(alpha_i c_i) / W,
+  /// D = O sum(alpha_i z_i) / W, W = sum(alpha_i) (+ background x (1 - O) for colour); the
+  /// others (weak splats in front, everything behind) are left out. A pixel stops once it is
+  /// solid and a Gaussian's nearest per-pixel depth lies behind its band.
+  /// Compositing overlapping splats of one surface in centre-depth order gives the nearer
+  /// neighbour most of each pixel: on a slanted surface the render shows the texture shifted by
+  /// up to half a seed spacing toward the near side, a view-dependent distortion that biases
+  /// tracking (measured: 0.3 px mean on the synthetic room's freshly seeded map). Differentiable
+  /// too, but the optimiser does not fit a map well under it (a seeded keyframe's own view:
+  /// 27.2 dB, 31.8 dB after 10 iterations, 23.5 dB after 100; composited 27.4 / 35.9 / 46.0):
+  /// maps are fit and published composited, and the tracker renders its model with kSurface
+  /// while the map is mostly seeds (TrackerConfig::surface_model_max_steps).
+  kSurface,
+};
+
+/// Alpha at a pixel from which a Gaussian can start the surface of Blend::kSurface.
+inline constexpr float kSurfaceSolidAlpha = 0.3f;
+/// Surface band of Blend::kSurface: max(kSurfaceBandMinM, kSurfaceBandRel x depth), metres.
+inline constexpr float kSurfaceBandMinM = 0.02f;
+inline constexpr float kSurfaceBandRel = 0.015f;
+
 struct RasterConfig {
   float near_m = 0.01f;             ///< Gaussians with camera z below this are culled, metres
   float low_pass_px2 = 0.3f;        ///< EWA low-pass: added to the 2D covariance diagonal, px^2
@@ -75,6 +105,9 @@ struct RasterConfig {
   float transmittance_min = 1e-4f;  ///< stop compositing a pixel below this transmittance
   TileKernel kernel = TileKernel::kAuto;  ///< pixel loops: auto (avx2 where the CPU has it),
                                           ///< portable or avx2
+  Blend blend = Blend::kComposite;  ///< Gaussians on a pixel: composite (3DGS alpha compositing
+                                    ///< in depth order) or surface (each pixel's front surface,
+                                    ///< order-independent)
 
   /// Checks the fields; the error names the field and its bound.
   Status validate() const;
@@ -109,6 +142,10 @@ struct RenderOutput {
   std::vector<float> alpha;                ///< [H, W] accumulated opacity O = 1 - T_final
   std::vector<float> final_transmittance;  ///< [H, W] T_final
   std::vector<int32_t> last_contributor;   ///< [H, W] count of list entries processed (backward)
+  // Blend::kSurface only (else empty), for backward(): [H, W].
+  std::vector<int32_t> surface_first;  ///< list entry that last started the pixel's surface
+  std::vector<float> surface_depth;    ///< its per-pixel depth z_s, m
+  std::vector<float> surface_weight;   ///< W = sum of the members' alpha
   // Per-Gaussian statistics of this render, [N] (N = map size; unused Gaussians get 0).
   std::vector<uint8_t> visible;     ///< 1 if it contributed to at least one pixel
   std::vector<float> contribution;  ///< sum over pixels of alpha * T
@@ -148,6 +185,10 @@ class Rasterizer {
   /// the map size and overwritten; set want_pose / want_gaussians false to skip either part.
   void backward(const RenderGradInput& grad_in, RenderGradients& grads, bool want_gaussians = true,
                 bool want_pose = true);
+
+  /// Blend of the next forward() (config.blend until set); backward() follows its forward().
+  void set_blend(Blend blend) { config_.blend = blend; }
+  Blend blend() const { return config_.blend; }
 
   /// Bytes held by this rasterizer's buffers (capacity of every workspace array): most grow
   /// with the map (per Gaussian and per tile entry), the rest with the image.

@@ -57,6 +57,7 @@ Status TrackerConfig::validate() const {
   if (auto e = coarse.validate()) return e;
   if (auto e = fine.validate()) return e;
   auto bad = [](const std::string& m) { return Error{ErrorCode::kInvalidArgument, m}; };
+  if (surface_model_max_steps < 0) return bad("tracking.surface_model_max_steps must be >= 0");
   if (!(model_min_alpha > 0.0 && model_min_alpha < 1.0)) {
     return bad("tracking.model_min_alpha must be in (0, 1)");
   }
@@ -140,6 +141,23 @@ bool Tracker::quality_ok(const CoarseResult& r, const SE3& prediction, bool relo
          jump.angle() <= config_.lost_max_jump_deg * std::numbers::pi / 180.0;
 }
 
+raster::Blend tracking_model_blend(const GaussianMap& map, std::span<const int32_t> ids,
+                                   int max_steps) {
+  // Composited, overlapping seeds of a slanted surface show the texture shifted toward its near
+  // side (up to half a seed spacing), a view-dependent distortion that biases tracking; the
+  // optimiser fits colours that undo it under compositing. So the model is the surface blend
+  // while most Gaussians are (nearly) unoptimised seeds, and composited once they are fit.
+  if (max_steps <= 0 || map.empty()) return raster::Blend::kComposite;
+  const std::vector<uint32_t>& steps = map.stats().optimised_steps;
+  const size_t n = ids.empty() ? map.size() : ids.size();
+  size_t fresh = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const size_t g = ids.empty() ? i : static_cast<size_t>(ids[i]);
+    fresh += steps[g] < static_cast<uint32_t>(max_steps) ? 1 : 0;
+  }
+  return 2 * fresh >= n ? raster::Blend::kSurface : raster::Blend::kComposite;
+}
+
 void Tracker::render_model(const GaussianMap& map, const PinholeCamera& camera, const SE3& T_w_m) {
   raster::RenderView view;
   view.camera = camera;
@@ -154,6 +172,8 @@ void Tracker::render_model(const GaussianMap& map, const PinholeCamera& camera, 
     }
     subset.gaussian_ids = model_ids_;
   }
+  raster_.set_blend(
+      tracking_model_blend(map, subset.gaussian_ids, config_.surface_model_max_steps));
   const raster::RenderOutput& out = raster_.forward(map, view, subset);
   make_model_frame(out, camera, T_w_m, static_cast<float>(config_.model_min_alpha), model_);
 }

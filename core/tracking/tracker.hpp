@@ -52,7 +52,11 @@ struct TrackerConfig {
   // (measurements in README, Benchmarks).
   bool fine_enabled = false;  ///< run the fine (render-and-compare) stage
   double budget_ms = 70.0;    ///< per-frame tracking budget (render+coarse+fine), ms; <= 0 = none
-  double model_min_alpha = 0.5;        ///< model pixels with less rendered opacity are holes
+  double model_min_alpha = 0.5;  ///< model pixels with less rendered opacity are holes
+  /// The tracking model is rendered with raster blend surface while most Gaussians in it took fewer
+  /// mapping optimiser steps than this (a map of seeds), else composited as the map was fit.
+  int surface_model_max_steps = 30;    ///< model: surface blend while most Gaussians took fewer
+                                       ///< mapping steps than this, else compositing (0 = always)
   double lost_min_inlier_ratio = 0.7;  ///< lost below this inlier ratio (over covered pixels)
   double lost_min_coverage = 0.3;      ///< lost when the map covers less of the frame than this
   double lost_max_rms_geo_m = 0.03;    ///< lost above this point-to-plane RMS, metres
@@ -82,6 +86,12 @@ struct TrackingResult {
   double coarse_ms = 0.0;
   double fine_ms = 0.0;
 };
+
+/// Blend of the tracking model render of `map` (Gaussians `ids`, empty = all): kSurface while
+/// at least half of them took fewer than `max_steps` mapping optimiser steps
+/// (GaussianStats::optimised_steps), else kComposite; max_steps <= 0: always kComposite.
+raster::Blend tracking_model_blend(const GaussianMap& map, std::span<const int32_t> ids,
+                                   int max_steps);
 
 class Tracker {
  public:

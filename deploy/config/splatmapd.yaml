@@ -72,6 +72,7 @@ pipeline:
     fine_enabled: false                         # run the fine (render-and-compare) stage
     budget_ms: 70.0                             # per-frame tracking budget (render+coarse+fine), ms; <= 0 = none
     model_min_alpha: 0.5                        # model pixels with less rendered opacity are holes
+    surface_model_max_steps: 30                 # model: surface blend while most Gaussians took fewer mapping steps than this, else compositing (0 = always)
     lost_min_inlier_ratio: 0.7                  # lost below this inlier ratio (over covered pixels)
     lost_min_coverage: 0.3                      # lost when the map covers less of the frame than this
     lost_max_rms_geo_m: 0.03                    # lost above this point-to-plane RMS, metres
@@ -189,6 +190,7 @@ pipeline:
     alpha_max: 0.99                             # alpha is clamped to at most this
     transmittance_min: 1.0e-4                   # stop compositing a pixel below this transmittance
     kernel: auto                                # pixel loops: auto (avx2 where the CPU has it), portable or avx2
+    blend: composite                            # Gaussians on a pixel: composite (3DGS alpha compositing in depth order) or surface (each pixel's front surface, order-independent)
   tracking_threads: 1                           # threads the service gives the tracking side (>= 1)
   mapping_threads: 1                            # threads the service gives the mapping side (>= 1)
 

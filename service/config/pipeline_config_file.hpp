@@ -48,8 +48,13 @@ inline constexpr std::array<std::pair<raster::TileKernel, std::string_view>, 3> 
         {raster::TileKernel::kPortable, "portable"},
         {raster::TileKernel::kAvx2, "avx2"},
     }};
+inline constexpr std::array<std::pair<raster::Blend, std::string_view>, 2> kBlendNames = {{
+    {raster::Blend::kComposite, "composite"},
+    {raster::Blend::kSurface, "surface"},
+}};
 namespace raster {  // found by argument-dependent lookup, like the overloads above
 constexpr const auto& config_enum_names(TileKernel) { return kTileKernelNames; }
+constexpr const auto& config_enum_names(Blend) { return kBlendNames; }
 }  // namespace raster
 
 /// Fields of the structs that the file does not hold, each with the reason (none today).
@@ -72,6 +77,9 @@ void visit_pipeline_config_fields(C& c, Visitor&& v) {
     "per-frame tracking budget (render+coarse+fine), ms; <= 0 = none");
   v("tracking.model_min_alpha", c.tracking.model_min_alpha,
     "model pixels with less rendered opacity are holes");
+  v("tracking.surface_model_max_steps", c.tracking.surface_model_max_steps,
+    "model: surface blend while most Gaussians took fewer mapping steps than this, else "
+    "compositing (0 = always)");
   v("tracking.lost_min_inlier_ratio", c.tracking.lost_min_inlier_ratio,
     "lost below this inlier ratio (over covered pixels)");
   v("tracking.lost_min_coverage", c.tracking.lost_min_coverage,
@@ -272,6 +280,9 @@ void visit_pipeline_config_fields(C& c, Visitor&& v) {
     "stop compositing a pixel below this transmittance");
   v("raster.kernel", c.raster.kernel,
     "pixel loops: auto (avx2 where the CPU has it), portable or avx2");
+  v("raster.blend", c.raster.blend,
+    "Gaussians on a pixel: composite (3DGS alpha compositing in depth order) or surface (each "
+    "pixel's front surface, order-independent)");
   // PipelineConfig, core/pipeline/slam_pipeline.hpp
   v("tracking_threads", c.tracking_threads, "threads the service gives the tracking side (>= 1)");
   v("mapping_threads", c.mapping_threads, "threads the service gives the mapping side (>= 1)");

@@ -18,7 +18,7 @@ namespace {
 namespace fs = std::filesystem;
 using Value = std::variant<int, uint32_t, int64_t, uint64_t, bool, float, double, std::string,
                            std::optional<double>, OnSourceEnd, CompactionMethod, MergeCovariance,
-                           raster::TileKernel>;
+                           raster::TileKernel, raster::Blend>;
 using Fields = std::vector<std::pair<std::string, Value>>;
 
 const fs::path kSourceRoot = (fs::path(SPLATMAP_TEST_SOURCE_DIR) / "..").lexically_normal();

@@ -86,6 +86,7 @@ GaussianMap indexed_map(size_t n) {
     p.sh_rest[8] = f + 0.5f;
     map.push_back(p);
     map.stats().times_seen[i] = static_cast<uint32_t>(i + 1);
+    map.stats().optimised_steps[i] = static_cast<uint32_t>(10 * i + 3);
     map.stats().contribution_sum[i] = f + 0.25f;
     map.stats().max_radius_px[i] = 2 * f;
     map.stats().created_frame[i] = 100 + static_cast<int64_t>(i);
@@ -113,6 +114,7 @@ TEST(GaussianMap, CompactRemapsEveryArrayAndStats) {
     EXPECT_EQ(p.sh_rest[0], f);
     EXPECT_EQ(p.sh_rest[8], f + 0.5f);
     EXPECT_EQ(map.stats().times_seen[i], old_index[i] + 1);
+    EXPECT_EQ(map.stats().optimised_steps[i], 10 * old_index[i] + 3);
     EXPECT_EQ(map.stats().contribution_sum[i], f + 0.25f);
     EXPECT_EQ(map.stats().max_radius_px[i], 2 * f);
     EXPECT_EQ(map.stats().created_frame[i], 100 + static_cast<int64_t>(old_index[i]));

@@ -38,6 +38,20 @@ TEST(Mapper, FirstKeyframeInitialisesTheMap) {
   EXPECT_GT(seen, r.map_size * 9 / 10);
 }
 
+// Every Adam step counts for the Gaussians it moved (the tracker's model blend reads this).
+TEST(Mapper, CountsTheOptimiserStepsOfEachGaussian) {
+  Mapper mapper(test_mapper_config(7), test_raster_config());
+  mapper.add_keyframe(trajectory_keyframe(0, 0.0));
+  const std::vector<uint32_t>& steps = mapper.map().stats().optimised_steps;
+  ASSERT_EQ(steps.size(), mapper.map().size());
+  int64_t all = 0;
+  for (const uint32_t s : steps) {
+    EXPECT_LE(s, 7u);
+    all += s == 7 ? 1 : 0;
+  }
+  EXPECT_GT(all, static_cast<int64_t>(steps.size()) * 9 / 10);  // one view: all visible
+}
+
 TEST(Mapper, OptimisationLowersTheLossAndRaisesPsnr) {
   const Keyframe kf = trajectory_keyframe(0, 0.0);
   raster::Rasterizer raster(test_raster_config());

@@ -10,6 +10,9 @@
 #include <cstdio>
 #include <vector>
 
+#include "core/tracking/coarse_tracker.hpp"
+#include "core/tracking/model_frame.hpp"
+#include "core/tracking/tracker.hpp"
 #include "tests/mapping/mapping_fixtures.hpp"
 
 namespace splatmap {
@@ -111,6 +114,110 @@ TEST(SeedFidelity, OptimisedMapKeepsItsDepth) {
   EXPECT_GE(v.coverage, 0.99);
   EXPECT_LE(v.depth_median_m, 1e-3);
   EXPECT_LE(v.depth_p90_m, 5e-3);
+}
+
+/// Mean over 40x40 blocks that slope in depth of how far the render's texture is displaced
+/// toward the near side of the slope, px: per block, the least-squares d of
+/// render(x) = frame(x + d) (linearised), projected on the direction of decreasing depth.
+double near_side_shift_px(const raster::RenderOutput& r, const ProcessedFrame& f) {
+  constexpr int kBlock = 40;
+  double sum = 0.0;
+  int blocks = 0;
+  const auto at = [](const cv::Mat& m, int x, int y) {
+    return static_cast<double>(m.at<float>(y, x));
+  };
+  for (int by = 0; by + kBlock <= f.height(); by += kBlock) {
+    for (int bx = 0; bx + kBlock <= f.width(); bx += kBlock) {
+      Eigen::Matrix2d A = Eigen::Matrix2d::Zero();
+      Eigen::Vector2d b = Eigen::Vector2d::Zero(), slope = Eigen::Vector2d::Zero();
+      for (int y = std::max(by, 1); y < std::min(by + kBlock, f.height() - 1); ++y) {
+        for (int x = std::max(bx, 1); x < std::min(bx + kBlock, f.width() - 1); ++x) {
+          const size_t p = static_cast<size_t>(y) * f.width() + x;
+          if (!(f.depth_m.at<float>(y, x) > 0.0f) || r.alpha[p] < 0.5f) continue;
+          const Eigen::Vector2d g(0.5 * (at(f.gray, x + 1, y) - at(f.gray, x - 1, y)),
+                                  0.5 * (at(f.gray, x, y + 1) - at(f.gray, x, y - 1)));
+          const Eigen::Vector2d dz(0.5 * (at(f.depth_m, x + 1, y) - at(f.depth_m, x - 1, y)),
+                                   0.5 * (at(f.depth_m, x, y + 1) - at(f.depth_m, x, y - 1)));
+          if (dz.cwiseAbs().maxCoeff() < 0.05) slope += dz;  // not across a depth edge
+          const double gray =
+              (0.299 * r.color[3 * p] + 0.587 * r.color[3 * p + 1] + 0.114 * r.color[3 * p + 2]) /
+              r.alpha[p];
+          A += g * g.transpose();
+          b += g * (gray - at(f.gray, x, y));
+        }
+      }
+      if (slope.norm() < 1e-3 || A.determinant() <= 0.0) continue;
+      sum += -A.ldlt().solve(b).dot(slope.normalized());
+      ++blocks;
+    }
+  }
+  return blocks > 0 ? sum / blocks : 0.0;
+}
+
+raster::RasterConfig blend_config(raster::Blend blend) {
+  raster::RasterConfig c = test::test_raster_config();
+  c.blend = blend;
+  return c;
+}
+
+// Compositing the overlapping seeds of a slanted surface in centre-depth order gives each pixel
+// mostly its near-side neighbour: the freshly seeded room renders its own view with the texture
+// displaced toward the near side (measured 0.29 px; 0.41 px with seeds on every pixel). The
+// surface blend the tracker's model uses weighs them alike (measured -0.04 px).
+TEST(SeedFidelity, SurfaceBlendRendersASeededMapWithoutNearSideShift) {
+  MapperConfig config;
+  config.max_iterations = 0;
+  Mapper mapper(config, test::test_raster_config());
+  const Keyframe kf = first_keyframe();
+  mapper.add_keyframe(first_keyframe());
+  raster::Rasterizer composite_raster(blend_config(raster::Blend::kComposite));
+  raster::Rasterizer surface_raster(blend_config(raster::Blend::kSurface));
+  const double composite = near_side_shift_px(
+      test::render_at(composite_raster, mapper.map(), kf.frame, kf.T_w_c), kf.frame);
+  const double surface = near_side_shift_px(
+      test::render_at(surface_raster, mapper.map(), kf.frame, kf.T_w_c), kf.frame);
+  std::printf(
+      "seeded map at its own view: texture shift toward the near side %.3f px "
+      "(composite), %.3f px (surface)\n",
+      composite, surface);
+  EXPECT_GT(composite, 0.2);  // the measure sees the distortion
+  EXPECT_LT(std::abs(surface), 0.1);
+}
+
+// The tracker on the keyframe's own frame, against the map seeded from it (rendered at the true
+// pose, as the tracker renders at its prediction), must stay at that pose. With the composited
+// model it moved 0.63 mm and rolled 0.3 mrad (the near-side shift above), and every new keyframe
+// inherits such an offset: the synthetic trajectory came out 0.66 % short. Measured with the
+// surface model: 0.20 / 0.13 mm and 0.09 / 0.10 mrad at 0 / 3 frames away.
+TEST(SeedFidelity, TrackingAgainstASeededMapStaysAtTheTruePose) {
+  MapperConfig config;
+  config.max_iterations = 0;
+  Mapper mapper(config, test::test_raster_config());
+  mapper.add_keyframe(first_keyframe());
+  const TrackerConfig tracking;
+  for (const int k : {0, 3}) {
+    const double t = k / 30.0;
+    const ProcessedFrame f = default_frame(t);
+    const SE3 truth = SyntheticSource::pose_at(t);
+    for (const raster::Blend blend : {raster::Blend::kComposite, raster::Blend::kSurface}) {
+      ModelFrame model;
+      raster::Rasterizer raster(blend_config(blend));
+      make_model_frame(test::render_at(raster, mapper.map(), f, truth), f.camera, truth,
+                       static_cast<float>(tracking.model_min_alpha), model);
+      CoarseTracker tracker(tracking.coarse);
+      const CoarseResult r = tracker.track(f, model, truth);
+      ASSERT_TRUE(r.valid);
+      const SE3 err = truth.inverse() * r.T_w_c;
+      const bool surface = blend == raster::Blend::kSurface;
+      std::printf("%d frames away, %s model: pose error %.3f mm, %.3f mrad\n", k,
+                  surface ? "surface" : "composite", 1e3 * err.translation().norm(),
+                  1e3 * err.angle());
+      if (surface) {
+        EXPECT_LT(err.translation().norm(), 0.3e-3) << k << " frames away";
+        EXPECT_LT(err.angle(), 0.15e-3) << k << " frames away";
+      }
+    }
+  }
 }
 
 TEST(SeedFidelity, SurfelsAreFlatAndFollowTheSurface) {

@@ -79,6 +79,77 @@ PixelResult render_pixel(const std::vector<RefProjected>& proj, const std::vecto
   return r;
 }
 
+// Blend::kSurface at one pixel (rasterizer.hpp), over the Gaussians in `order`.
+PixelResult render_pixel_surface(const std::vector<RefProjected>& proj,
+                                 const std::vector<int32_t>& order,
+                                 const std::vector<double>& log_ratio, double px, double py,
+                                 const raster::RasterConfig& cfg, RefOutput& out) {
+  PixelResult r;
+  const double solid_alpha = raster::kSurfaceSolidAlpha;
+  const auto band = [](double z) {
+    return std::max(static_cast<double>(raster::kSurfaceBandMinM),
+                    static_cast<double>(raster::kSurfaceBandRel) * z);
+  };
+  bool none = true, solid = false;
+  double zs = 0.0, w_sum = 0.0, z_sum = 0.0, last_depth = -1.0;
+  Eigen::Vector3d c_sum = Eigen::Vector3d::Zero();
+  for (const int32_t n : order) {
+    const RefProjected& p = proj[n];
+    const Eigen::Vector2d d(px - p.mean2d.x(), py - p.mean2d.y());
+    const double power = 0.5 * d.dot(p.conic * d);
+    if (power > log_ratio[n] + kPretestMargin) continue;
+    double alpha = p.opacity * std::exp(-power);
+    if (near(alpha, cfg.alpha_min)) r.ambiguous = true;
+    if (alpha < cfg.alpha_min) continue;
+    if (alpha > cfg.alpha_max) r.hash = mix(r.hash, 0xa1);
+    alpha = std::min(alpha, static_cast<double>(cfg.alpha_max));
+    if (std::abs(p.depth_m - last_depth) <= kDepthTieRel * p.depth_m) r.ambiguous = true;
+    last_depth = p.depth_m;
+    const double z = p.depth_m + p.depth_slope.dot(d);
+    const bool strong = alpha >= solid_alpha;
+    if (near(alpha, solid_alpha)) r.ambiguous = true;
+    bool front = none, behind = false;
+    if (!none) {
+      const double b = band(zs);
+      if (near(z, zs - b) || near(z, zs + b)) r.ambiguous = true;
+      front = z < zs - b;
+      behind = z > zs + b;
+    }
+    const bool restart = (front && (strong || none)) || (behind && strong && !solid);
+    if (restart) {
+      r.hash = mix(r.hash, 0x5e7 ^ static_cast<uint64_t>(n));
+      none = false;
+      solid = false;
+      zs = z;
+      w_sum = z_sum = 0.0;
+      c_sum.setZero();
+      r.transmittance = 1.0;
+    }
+    if (restart || (!front && !behind)) {
+      r.hash = mix(r.hash, static_cast<uint64_t>(n));
+      solid = solid || strong;
+      w_sum += alpha;
+      c_sum += alpha * p.color;
+      z_sum += alpha * z;
+      r.transmittance *= 1.0 - alpha;
+      out.contribution[n] += alpha;
+      out.visible[n] = 1;
+    }
+    // Done once solid and a Gaussian at the pixel lies, even at its nearest per-pixel depth over
+    // its support, behind the band.
+    const double z_near =
+        p.depth_m - (std::abs(p.depth_slope.x()) + std::abs(p.depth_slope.y())) * p.radius_px;
+    if (solid && near(z_near, zs + band(zs))) r.ambiguous = true;
+    if (solid && z_near > zs + band(zs)) break;
+  }
+  if (w_sum > 0.0) {
+    const double o = 1.0 - r.transmittance;
+    r.color = c_sum * (o / w_sum);
+    r.depth = z_sum * (o / w_sum);
+  }
+  return r;
+}
+
 std::vector<int32_t> all_indices(size_t n) {
   std::vector<int32_t> v(n);
   std::iota(v.begin(), v.end(), 0);
@@ -209,8 +280,11 @@ RefOutput reference_render(const RefGaussians& g, const RefView& view,
   std::vector<int32_t> pixels = subset.pixel_ids;
   if (pixels.empty()) pixels = all_indices(np);
   for (const int32_t pix : pixels) {
-    const PixelResult r =
-        render_pixel(sorted.proj, sorted.order, sorted.log_ratio, pix % w, pix / w, config, out);
+    const PixelResult r = config.blend == raster::Blend::kSurface
+                              ? render_pixel_surface(sorted.proj, sorted.order, sorted.log_ratio,
+                                                     pix % w, pix / w, config, out)
+                              : render_pixel(sorted.proj, sorted.order, sorted.log_ratio, pix % w,
+                                             pix / w, config, out);
     const Eigen::Vector3d c = r.color + r.transmittance * view.background;
     for (int k = 0; k < 3; ++k) out.color[3 * pix + k] = c[k];
     out.depth[pix] = r.depth;

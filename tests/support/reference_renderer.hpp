@@ -1,8 +1,8 @@
 #pragma once
 // Slow, obviously correct reference of the rasterizer forward pass (the oracle for
 // core/raster/rasterizer.hpp), written in double from the definitions in that header's top
-// comment: per pixel, every Gaussian in (depth, index) order, no tiles, no shortcuts beyond an
-// exact pre-test. Parameters are double arrays so finite differences can perturb them in double.
+// comment (and Blend's, for config.blend): per pixel, every Gaussian in (depth, index) order, no
+// tiles, no shortcuts beyond an exact pre-test. Parameters are double arrays so finite differences can perturb them in double.
 
 #include <Eigen/Core>
 #include <cstdint>

@@ -18,6 +18,7 @@
 #include "core/tracking/coarse_residuals.hpp"
 #include "core/tracking/coarse_tracker.hpp"
 #include "core/tracking/model_frame.hpp"
+#include "core/tracking/tracker.hpp"
 #include "tests/support/slam_scenes.hpp"
 
 namespace splatmap {
@@ -122,8 +123,7 @@ TEST(ModelFrame, GrayDepthAndAlphaFromRender) {
   EXPECT_FLOAT_EQ(out.gray.at<float>(0, 0), 0.299f);
   // Colour is composited over black: where the map covers the pixel (opacity >= min_alpha) the
   // intensity is that of the covered part, C / O, so a half-covered map edge is not darker.
-  EXPECT_FLOAT_EQ(out.gray.at<float>(0, 1),
-                  (0.299f * 0.2f + 0.587f * 0.4f + 0.114f * 0.6f) / 0.5f);
+  EXPECT_FLOAT_EQ(out.gray.at<float>(0, 1), (0.299f * 0.2f + 0.587f * 0.4f + 0.114f * 0.6f) / 0.5f);
   EXPECT_FLOAT_EQ(out.gray.at<float>(0, 2), 0.114f);  // a hole: as rendered (unused)
   EXPECT_FLOAT_EQ(out.depth_m.at<float>(0, 0), 1.0f);
   EXPECT_FLOAT_EQ(out.depth_m.at<float>(0, 1), 1.6f);  // 0.8 / 0.5, at the threshold
@@ -398,6 +398,27 @@ TEST(CoarseTrackerConfig, ValidateNamesTheField) {
   c = {};
   c.lm_lambda = -1.0;
   expect_bad(c, "lm_lambda");
+}
+
+}  // namespace
+}  // namespace splatmap
+
+namespace splatmap {
+namespace {
+
+// The tracking model is the surface blend while most of its Gaussians are seeds, and
+// composited once most took surface_model_max_steps optimiser steps (tracker.hpp).
+TEST(TrackingModelBlend, SurfaceWhileMostGaussiansAreSeeds) {
+  GaussianMap map;
+  for (int i = 0; i < 10; ++i) map.push_back(GaussianParams{});
+  EXPECT_EQ(tracking_model_blend(map, {}, 30), raster::Blend::kSurface);
+  EXPECT_EQ(tracking_model_blend(map, {}, 0), raster::Blend::kComposite);
+  for (int i = 0; i < 6; ++i) map.stats().optimised_steps[i] = 30;
+  EXPECT_EQ(tracking_model_blend(map, {}, 30), raster::Blend::kComposite);
+  EXPECT_EQ(tracking_model_blend(map, {}, 31), raster::Blend::kSurface);
+  const std::vector<int32_t> seeds = {5, 6, 7, 8};
+  EXPECT_EQ(tracking_model_blend(map, seeds, 30), raster::Blend::kSurface);
+  EXPECT_EQ(tracking_model_blend(GaussianMap{}, {}, 30), raster::Blend::kComposite);
 }
 
 }  // namespace
