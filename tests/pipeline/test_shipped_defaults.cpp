@@ -82,7 +82,8 @@ void check(const std::string& what, const nlohmann::json& s, const Bounds& b) {
 
 // PSNR depends on how many optimiser iterations the mapping budget affords on this machine at
 // this moment (before the final refinement: 34.1 dB at ~2.6 per keyframe, 26.2 dB with none;
-// latest, refined: 0.78 cm, 37.1 dB at 1.0 per keyframe): the floor holds with no iterations;
+// refined: 0.78 cm, 37.1 dB at 1.0 per keyframe; latest 0.73 cm, 37.4 dB at 1.4 per keyframe
+// under ctest -j2 with two niced fuzzers): the floor holds with no iterations;
 // the fidelity the iterations reach is checked by the next test, budget-free.
 TEST(ShippedDefaults, SyntheticScene) {
   check("synthetic", run("synthetic", "--source synthetic"), {0.0092, 25.0, 0});
@@ -110,11 +111,13 @@ TEST(ShippedDefaults, SyntheticSceneWithDepthNoise) {
         {0.0165, 25.0, 0});
 }
 
-// Measured 0.50 cm (26.2 dB unrefined); latest 0.57 cm, 36.8 dB after the final refinement.
+// Measured 0.50 cm (26.2 dB unrefined); 0.57 cm, 36.8 dB after the final refinement; latest,
+// with the tracker's surface-blend model of the seeded map (tracker.hpp): 0.29 cm, 36.1 dB
+// (under ctest -j2 with two niced fuzzers; 0.25 cm on a quieter machine; 0.57 cm composited).
 TEST(ShippedDefaults, SyntheticSceneWithoutOptimisation) {
   check("synthetic, max_iterations 0",
         run("synthetic_noopt", "--source synthetic", "mapping:\n  max_iterations: 0\n"),
-        {0.0065, 0.0, 0});
+        {0.0040, 0.0, 0});
 }
 
 // The memory cap on the default source: 300 frames reach 72k Gaussians uncapped; capped at 30k
