@@ -106,7 +106,8 @@ struct TileScratch {
   alignas(64) int32_t last[kTilePixels];   // list entries up to the last added one
   alignas(64) int32_t solid[kTilePixels];  // Blend::kSurface forward: the surface is solid
   alignas(64) int32_t first[kTilePixels];  // Blend::kSurface: entry that last started it
-  int32_t seg_count[kTileSegs];            // forward: alive pixels; backward: max of last
+  alignas(64) float surface_z[kTilePixels];  // Blend::kSurface backward: its depth z_s
+  int32_t seg_count[kTileSegs];              // forward: alive pixels; backward: max of last
 };
 
 /// Composites one tile; writes its pixels of `out` and contribution[e] = sum of alpha * T of

@@ -157,7 +157,7 @@ void tile_backward(const TileContext& ctx, int tile, const RenderGradInput& grad
 //   dL/dalpha_i = u (v_C . c_i + v_D z_i) - m + K P / (1 - alpha_i),
 //   m = u (v_C . Cm + v_D Dm),  K = v_C . (Cm - bg) + v_D Dm + v_O.
 // Per pixel: acc[0..3] = v_C, v_D; aux[0] = u; aux[1] = m; T = K P; first / last = the members'
-// list range; surface depth z_s in `solid` (as float bits: the scratch's int array).
+// list range; surface_z = z_s.
 
 /// Loads the per-pixel terms above for the tile; returns the largest `last`.
 template <int L>
@@ -261,7 +261,7 @@ void tile_backward_surface(const TileContext& ctx, int tile, const RenderGradInp
                            const RenderOutput& out, TileScratch& s, float* slots) {
   const int x_org = (tile % ctx.tiles_x) * kTileSize, y_org = (tile / ctx.tiles_x) * kTileSize;
   const int begin = ctx.tile_start[tile], n = ctx.tile_start[tile + 1] - begin;
-  float* zs = reinterpret_cast<float*>(s.solid);  // the forward's int scratch, free here
+  float* zs = s.surface_z;
   const int max_last = init_surface_pixels<L>(ctx, x_org, y_org, grad_in, out, s, zs);
   for (int j = max_last; j < n; ++j) {
     std::fill_n(slots + static_cast<size_t>(ctx.tile_entry[begin + j]) * kGradSlotSize,
