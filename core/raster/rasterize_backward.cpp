@@ -17,6 +17,27 @@ constexpr int kSumQdx = kSlotMeanX, kSumQdy = kSlotMeanY, kSumQdxdx = kSlotConic
 template <int L>
 using LaneSums = float[kGradSlotSize][L];
 
+/// Adds one lane's share of a Gaussian's gradients: colour and depth weight w (the pixel's
+/// dL/dC, dL/dD times dC/dc, dD/dz), and dL/do = v_op (with dq through q = -2 ln(alpha / o)).
+template <int L>
+inline void add_lane_gradients(LaneSums<L>& sum, int l, float w, float vr, float vg, float vb,
+                               float vd, float v_op, float op, float dx, float dy, float dy2) {
+  sum[kSlotColorR][l] += w * vr;
+  sum[kSlotColorG][l] += w * vg;
+  sum[kSlotColorB][l] += w * vb;
+  const float wvd = w * vd;
+  sum[kSlotDepth][l] += wvd;
+  sum[kSlotSlopeX][l] += wvd * dx;
+  sum[kSlotSlopeY][l] += wvd * dy;
+  sum[kSlotOpacity][l] += v_op;
+  const float v_q = -0.5f * op * v_op;
+  sum[kSumQdx][l] += v_q * dx;
+  sum[kSumQdy][l] += v_q * dy;
+  sum[kSumQdxdx][l] += v_q * dx * dx;
+  sum[kSumQdxdy][l] += v_q * dx * dy;
+  sum[kSumQdydy][l] += v_q * dy2;
+}
+
 /// Walks Gaussian j of the tile back over one segment of L pixels, adding its gradients to sum.
 template <int L>
 void backward_segment(const TileGaussians& gs, int j, int base, float px0, float dy,
@@ -49,22 +70,9 @@ void backward_segment(const TileGaussians& gs, int j, int base, float px0, float
     const float w = in ? alpha * t_before : 0.0f;
     T[l] = in ? t_before : T[l];
     P[l] += w * k;
-    sum[kSlotColorR][l] += w * vr[l];
-    sum[kSlotColorG][l] += w * vg[l];
-    sum[kSlotColorB][l] += w * vb[l];
-    const float wvd = w * vd[l];
-    sum[kSlotDepth][l] += wvd;
-    sum[kSlotSlopeX][l] += wvd * dx;
-    sum[kSlotSlopeY][l] += wvd * dy;
     // The alpha_max clamp stops the gradient to o and q.
     const float v_op = (in & (raw <= alpha_max)) ? v_alpha * gauss : 0.0f;
-    sum[kSlotOpacity][l] += v_op;
-    const float v_q = -0.5f * op * v_op;
-    sum[kSumQdx][l] += v_q * dx;
-    sum[kSumQdy][l] += v_q * dy;
-    sum[kSumQdxdx][l] += v_q * dx * dx;
-    sum[kSumQdxdy][l] += v_q * dx * dy;
-    sum[kSumQdydy][l] += v_q * dy2;
+    add_lane_gradients<L>(sum, l, w, vr[l], vg[l], vb[l], vd[l], v_op, op, dx, dy, dy2);
   }
 }
 
@@ -236,21 +244,8 @@ void surface_backward_segment(const TileGaussians& gs, int j, int base, float px
     const float w = member ? u[l] * alpha : 0.0f;
     const float k = vr[l] * cr + vg[l] * cg + vb[l] * cb + vd[l] * z;
     const float v_alpha = u[l] * k - m[l] + kp[l] / (1.0f - alpha);
-    sum[kSlotColorR][l] += w * vr[l];
-    sum[kSlotColorG][l] += w * vg[l];
-    sum[kSlotColorB][l] += w * vb[l];
-    const float wvd = w * vd[l];
-    sum[kSlotDepth][l] += wvd;
-    sum[kSlotSlopeX][l] += wvd * dx;
-    sum[kSlotSlopeY][l] += wvd * dy;
     const float v_op = (member & (raw <= alpha_max)) ? v_alpha * gauss : 0.0f;
-    sum[kSlotOpacity][l] += v_op;
-    const float v_q = -0.5f * op * v_op;
-    sum[kSumQdx][l] += v_q * dx;
-    sum[kSumQdy][l] += v_q * dy;
-    sum[kSumQdxdx][l] += v_q * dx * dx;
-    sum[kSumQdxdy][l] += v_q * dx * dy;
-    sum[kSumQdydy][l] += v_q * dy2;
+    add_lane_gradients<L>(sum, l, w, vr[l], vg[l], vb[l], vd[l], v_op, op, dx, dy, dy2);
   }
 }
 
