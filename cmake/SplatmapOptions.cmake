@@ -20,6 +20,12 @@ if(SPLATMAP_FUZZ)
   list(APPEND SPLATMAP_SANITIZE address undefined fuzzer-no-link)
   list(REMOVE_DUPLICATES SPLATMAP_SANITIZE)
 endif()
+set(SPLATMAP_DEBUG_INFO "full" CACHE STRING
+    "Debug info of RelWithDebInfo and Debug builds: full (-g) or lines (-g1: line tables, enough for backtraces; compiles about a third faster: CI and the sanitizer trees)")
+set_property(CACHE SPLATMAP_DEBUG_INFO PROPERTY STRINGS full lines)
+if(NOT SPLATMAP_DEBUG_INFO MATCHES "^(full|lines)$")
+  message(FATAL_ERROR "SPLATMAP_DEBUG_INFO must be full or lines, not '${SPLATMAP_DEBUG_INFO}'")
+endif()
 set(SPLATMAP_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder of the real RGB-D sequences used by tests (tests skip when absent)")
 
@@ -30,6 +36,10 @@ target_compile_options(splatmap_build_flags INTERFACE
   $<$<COMPILE_LANGUAGE:C>:-Wall -Wextra>)
 if(SPLATMAP_WERROR)
   target_compile_options(splatmap_build_flags INTERFACE -Werror)
+endif()
+if(SPLATMAP_DEBUG_INFO STREQUAL "lines")
+  # After the build type's -g on the command line, so it wins (gcc and clang).
+  target_compile_options(splatmap_build_flags INTERFACE $<$<CONFIG:RelWithDebInfo,Debug>:-g1>)
 endif()
 if(SPLATMAP_SANITIZE)
   list(JOIN SPLATMAP_SANITIZE "," _splatmap_san)

@@ -20,7 +20,7 @@ if [ $# -gt 0 ]; then HARNESSES=("$@"); else HARNESSES=("${ALL[@]}"); fi
 command -v clang++-14 >/dev/null || { echo "fuzz.sh: clang++-14 missing (deploy/install-deps.sh)"; exit 1; }
 if [ ! -f "$BUILD/build.ninja" ]; then
   CC=clang-14 CXX=clang++-14 cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    -DSPLATMAP_BUILD_TESTS=OFF -DSPLATMAP_FUZZ=ON >/dev/null
+    -DSPLATMAP_BUILD_TESTS=OFF -DSPLATMAP_FUZZ=ON -DSPLATMAP_DEBUG_INFO=lines >/dev/null
 fi
 # One build at a time in a tree: two fuzz.sh runs started together (one harness each, on two
 # cores) would otherwise run two ninjas in the same directory.

@@ -3,7 +3,7 @@
 #   deploy/sanitize.sh thread    TSan: the threaded parts (worker pools, bounded queues, the
 #                                SLAM runner's capture/tracking/mapping threads, the pipeline,
 #                                the publisher, the daemon and its five threads, the DDS mask
-#                                reader's listener)
+#                                reader's listener); SANITIZE_QUICK=1 (CI) less the slowest
 #   deploy/sanitize.sh address   ASan + UBSan: every unit and integration test
 #   deploy/sanitize.sh unit      ASan + UBSan: the unit-labelled tests, built in deploy/fuzz.sh's
 #                                tree ($FUZZ_BUILD, default build-fuzz), whose libraries are
@@ -44,10 +44,10 @@ PYTHON="${SPLATMAP_PYTHON:-$ROOT/.venv/bin/python3}"
 if [ "$KIND" = unit ]; then
   # The fuzz tree (SPLATMAP_FUZZ adds ASan + UBSan to everything) with its tests switched on.
   CC=clang-14 CXX=clang++-14 cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    -DSPLATMAP_FUZZ=ON -DSPLATMAP_BUILD_TESTS=ON "-DSPLATMAP_PYTHON=$PYTHON" >/dev/null
+    -DSPLATMAP_FUZZ=ON -DSPLATMAP_BUILD_TESTS=ON -DSPLATMAP_DEBUG_INFO=lines "-DSPLATMAP_PYTHON=$PYTHON" >/dev/null
 elif [ ! -f "$BUILD/build.ninja" ]; then
   CC=clang-14 CXX=clang++-14 cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    -DSPLATMAP_BUILD_TESTS=ON "-DSPLATMAP_SANITIZE=$SAN" "-DSPLATMAP_PYTHON=$PYTHON" >/dev/null
+    -DSPLATMAP_BUILD_TESTS=ON -DSPLATMAP_DEBUG_INFO=lines "-DSPLATMAP_SANITIZE=$SAN" "-DSPLATMAP_PYTHON=$PYTHON" >/dev/null
 fi
 # Reports fail the test (exit code 66 from the sanitizer runtime, in children too). Set before
 # the build: gtest discovery runs the test executables.
@@ -74,5 +74,18 @@ if [ "$KIND" = unit ]; then
   fi
   ctest --test-dir "$BUILD" -L unit -E "$EXCLUDE" -j2 --output-on-failure "$@"
 else
-  ctest --test-dir "$BUILD" -LE slow -E 'NOT_BUILT|HeapRelease' -j2 --output-on-failure "$@"
+  EXCLUDE='NOT_BUILT|HeapRelease'
+  if [ "$KIND" = thread ] && [ "${SANITIZE_QUICK:-0}" = 1 ]; then
+    # SANITIZE_QUICK=1 (CI): leaves out the 21 tests that take 20 s or more each under TSan on
+    # this 2-core machine (whole SLAM runs, the daemon's end-to-end bus and snapshot runs, the
+    # Python peers: 706 of the 986 s of test time); the 88 kept still run every thread of the
+    # runner, the pools and queues, the publisher, the daemon (LCM and DDS) and its signals.
+    EXCLUDE+='|^Pipeline\.(FastMotion|UnrelatedFrames|KeyframePosesAre|OraclePoses|FinalRefinementRuns'
+    EXCLUDE+='|ShortSynthetic|ResumesFromASaved)|^RunCli\.SyntheticWrites|^SlamRunner\.IdleMapping'
+    EXCLUDE+='|^DaemonSignals\.(ResumeContinues|WatchdogIsFed|KilledMidRun|SighupReloads)'
+    EXCLUDE+='|^DaemonCli\.(RequiredBusThatCannot|RunsWithNeitherBus)'
+    EXCLUDE+='|^DaemonBus\.(SeparateDdsSubscriber|RecordedLcmLog|LcmCarriesEvery)'
+    EXCLUDE+='|^interop_(mask_bus|daemon|hostile_peers)$'
+  fi
+  ctest --test-dir "$BUILD" -LE slow -E "$EXCLUDE" -j2 --output-on-failure "$@"
 fi
