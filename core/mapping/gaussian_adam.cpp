@@ -118,9 +118,11 @@ void GaussianAdam::step(const raster::RenderGradients& grads, std::span<const ui
     const size_t i = static_cast<size_t>(ii);
     if (active[i] == 0) return;
     const uint32_t t = ++steps_[i];
+    const float warm = t < rates.warmup_steps ? static_cast<float>(t) / rates.warmup_steps : 1.0f;
     for (int g = 0; g < kGroups; ++g) {
       const size_t o = kStride[g] * i;
-      adam_values(params[g] + o, g_in[g] + o, &m_[g][o], &v_[g][o], kStride[g], lr[g], inv_bc1_[t],
+      const float lr_g = (g == 0 || g == 4) ? warm * lr[g] : lr[g];  // means, SH DC
+      adam_values(params[g] + o, g_in[g] + o, &m_[g][o], &v_[g][o], kStride[g], lr_g, inv_bc1_[t],
                   inv_bc2_[t]);
     }
     float* q = params[2] + 4 * i;

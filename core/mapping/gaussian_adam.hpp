@@ -27,6 +27,8 @@ struct AdamRates {
   float quats = 0.0f;           ///< quaternion components
   float opacity_logits = 0.0f;  ///< opacity logits
   float sh_dc = 0.0f;           ///< SH DC coefficients
+  /// Means and SH DC of a Gaussian step lr x min(1, t / warmup_steps) at its t-th step (0 = off).
+  uint32_t warmup_steps = 0;
 };
 
 class GaussianAdam {

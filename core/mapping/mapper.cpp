@@ -223,8 +223,8 @@ double Mapper::optimise_step(Keyframe& kf, StepMode mode, bool backtrack_view) {
       isotropy_loss(map_, opt.active, config_.isotropy_weight, &opt.grads.v_log_scales);
   const AdamRates rates{
       static_cast<float>(config_.lr_means_m), static_cast<float>(config_.lr_log_scales),
-      static_cast<float>(config_.lr_quats), static_cast<float>(config_.lr_opacity_logits),
-      static_cast<float>(config_.lr_sh_dc)};
+      static_cast<float>(config_.lr_quats),   static_cast<float>(config_.lr_opacity_logits),
+      static_cast<float>(config_.lr_sh_dc),   static_cast<uint32_t>(config_.lr_warmup_steps)};
   opt.adam.resize(map_.size());
   opt.adam.step(opt.grads, opt.active, rates, *executor_, map_);
   std::vector<uint32_t>& steps = map_.stats().optimised_steps;

@@ -80,6 +80,13 @@ struct MapperConfig {
   double lr_quats = 1e-3;           ///< quaternion components
   double lr_opacity_logits = 5e-2;  ///< opacity logits
   double lr_sh_dc = 3e-2;           ///< SH DC coefficients
+  // Warm-up of the means and colours of each Gaussian: its t-th step uses lr x min(1, t / this)
+  // (0 = off). Adam's first steps move every coordinate by about lr whatever its gradient's size
+  // (sign-like); at the few iterations a keyframe gets on a busy CPU, full-size first steps
+  // displaced the seeded surface the tracker aligns to (synthetic scene mapped at the true poses,
+  // --oracle-poses: mean tracking error along camera y 1.04 mm, 0.02 mm unoptimised). 100:
+  // synthetic ATE at the shipped defaults 0.52-0.55 -> 0.28-0.31 cm (10: 0.47, 30: 0.36).
+  int lr_warmup_steps = 100;  ///< means, colours: t-th step lr x min(1, t / this); 0 = off
   // Keyframe pose refinement (MonoGS-style joint optimisation): each step also moves the
   // keyframe's pose along the rasterizer's pose gradient, by Adam on the left increment xi, so
   // the map is fitted to poses that agree with each other. The first keyframe of a map segment

@@ -27,6 +27,7 @@ Status validate_optimisation(const MapperConfig& c) {
     return bad("final_refine_budget_ms", "a number", c.final_refine_budget_ms);
   }
   if (c.pixel_stride < 1) return bad("pixel_stride", ">= 1", c.pixel_stride);
+  if (c.lr_warmup_steps < 0) return bad("lr_warmup_steps", ">= 0", c.lr_warmup_steps);
   const struct {
     const char* name;
     double value;

@@ -129,6 +129,7 @@ pipeline:
     lr_quats: 0.001                             # quaternion components
     lr_opacity_logits: 0.05                     # opacity logits
     lr_sh_dc: 0.03                              # SH DC coefficients
+    lr_warmup_steps: 100                        # means, colours: t-th step lr x min(1, t / this); 0 = off
     lr_pose_m: 0.0                              # keyframe pose refinement, translation, m per iteration (0 = off)
     lr_pose_rad: 0.0                            # keyframe pose refinement, rotation, rad per iteration (0 = off)
     seed_pixel_stride: 2                        # expansion samples every n-th pixel (>= 1)

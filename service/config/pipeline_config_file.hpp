@@ -180,6 +180,8 @@ void visit_pipeline_config_fields(C& c, Visitor&& v) {
   v("mapping.lr_quats", c.mapping.lr_quats, "quaternion components");
   v("mapping.lr_opacity_logits", c.mapping.lr_opacity_logits, "opacity logits");
   v("mapping.lr_sh_dc", c.mapping.lr_sh_dc, "SH DC coefficients");
+  v("mapping.lr_warmup_steps", c.mapping.lr_warmup_steps,
+    "means, colours: t-th step lr x min(1, t / this); 0 = off");
   v("mapping.lr_pose_m", c.mapping.lr_pose_m,
     "keyframe pose refinement, translation, m per iteration (0 = off)");
   v("mapping.lr_pose_rad", c.mapping.lr_pose_rad,

@@ -294,6 +294,7 @@ TEST(MapperConfig, ValidateNamesTheField) {
       {[](MapperConfig& c) { c.lr_opacity_logits = -1.0; }, "mapping.lr_opacity_logits"},
       {[](MapperConfig& c) { c.lr_sh_dc = -1.0; }, "mapping.lr_sh_dc"},
       {[](MapperConfig& c) { c.lr_pose_m = -1.0; }, "mapping.lr_pose_m"},
+      {[](MapperConfig& c) { c.lr_warmup_steps = -1; }, "mapping.lr_warmup_steps"},
       {[](MapperConfig& c) { c.lr_pose_rad = NAN; }, "mapping.lr_pose_rad"},
       {[](MapperConfig& c) { c.seed_pixel_stride = 0; }, "mapping.seed_pixel_stride"},
       {[](MapperConfig& c) { c.seed_scale_factor = 0.0; }, "mapping.seed_scale_factor"},

@@ -2,6 +2,7 @@
 // gradients, the expansion skip mask and the deletion criteria.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -117,6 +118,34 @@ TEST(GaussianAdam, AppendedGaussiansStartFreshAndInactiveOnesStayPut) {
   EXPECT_EQ(p1.sh_dc, q1.sh_dc);
   for (size_t i = 0; i < map.size(); ++i) {
     EXPECT_NEAR(Eigen::Map<const Eigen::Vector4f>(&map.quats()[4 * i]).norm(), 1.0f, 1e-6f);
+  }
+}
+
+TEST(GaussianAdam, WarmupShrinksTheFirstStepsOfMeansAndColoursOnly) {
+  AdamRates rates = kRates;
+  rates.warmup_steps = 4;
+  GaussianMap map = random_map(1, 13);
+  GaussianAdam adam;
+  adam.resize(1);
+  const std::vector<int> id = {0};
+  // Steps t = 1 .. 5 with the same gradient: bias-corrected Adam steps exactly lr * sign(g), so
+  // means and SH DC move by lr x min(1, t / 4) and the other groups by lr every step.
+  const raster::RenderGradients g = fake_grads(id, 1);  // no zero component
+  for (uint32_t t = 1; t <= 5; ++t) {
+    const GaussianMap before = map;
+    adam.step(g, std::vector<uint8_t>{1}, rates, serial(), map);
+    const float warm = std::min(1.0f, static_cast<float>(t) / 4.0f);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(map.means()[k] - before.means()[k],
+                  -warm * rates.means_m * std::copysign(1.0f, g.v_means[k]), 1e-6f)
+          << "t " << t;
+      EXPECT_NEAR(map.sh_dc()[k] - before.sh_dc()[k],
+                  -warm * rates.sh_dc * std::copysign(1.0f, g.v_sh_dc[k]), 1e-5f)
+          << "t " << t;
+    }
+    EXPECT_NEAR(map.opacity_logits()[0] - before.opacity_logits()[0],
+                -rates.opacity_logits * std::copysign(1.0f, g.v_opacity_logits[0]), 1e-5f)
+        << "t " << t;
   }
 }
 
