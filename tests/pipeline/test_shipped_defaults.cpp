@@ -93,7 +93,7 @@ TEST(ShippedDefaults, SyntheticScene) {
 // tracking) and without the (time-limited) final refinement, so the result does not depend on
 // the machine: 150 frames, measured 0.16 cm and 40.14 dB with the Adam warm-up of means and
 // colours (mapping.lr_warmup_steps 100; 0.133 cm and 39.86 dB without it); never sampling older
-// keyframes (measured before the warm-up): 0.188 cm, 38.93 dB, so the bounds are tight.
+// keyframes: 0.31 cm, 38.81 dB (0.188 cm, 38.93 dB before the warm-up), so the bounds bite.
 TEST(ShippedDefaults, SyntheticSceneFidelityWithItsIterations) {
   check("synthetic, 150 frames, no mapping budget",
         run("synthetic_nobudget", "--source synthetic --frames 150 --final-refine 0",
