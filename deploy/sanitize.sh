@@ -21,11 +21,26 @@ case "$KIND" in
     SAN="thread"
     TARGETS=(splatmap_test_runner splatmap_test_pipeline splatmap_test_daemon splatmap_test_splatmapd
       splatmap_test_dds_bus splatmap_interop_types splatmapd splatmap)
+    SELECT=(-LE slow)
+    EXCLUDE='NOT_BUILT|HeapRelease'
+    # SANITIZE_QUICK=1 (CI): leaves out the 21 tests that take 20 s or more each under TSan on
+    # this 2-core machine (whole SLAM runs, the daemon's end-to-end bus and snapshot runs, the
+    # Python peers: 706 of the 986 s of test time); the 88 kept still run every thread of the
+    # runner, the pools and queues, the publisher, the daemon (LCM and DDS) and its signals.
+    QUICK='|^Pipeline\.(FastMotion|UnrelatedFrames|KeyframePosesAre|OraclePoses|FinalRefinementRuns'
+    QUICK+='|ShortSynthetic|ResumesFromASaved)|^RunCli\.SyntheticWrites|^SlamRunner\.IdleMapping'
+    QUICK+='|^DaemonSignals\.(ResumeContinues|WatchdogIsFed|KilledMidRun|SighupReloads)'
+    QUICK+='|^DaemonCli\.(RequiredBusThatCannot|RunsWithNeitherBus)'
+    QUICK+='|^DaemonBus\.(SeparateDdsSubscriber|RecordedLcmLog|LcmCarriesEvery)'
+    QUICK+='|^interop_(mask_bus|daemon|hostile_peers)$'
     ;;
   address)
     BUILD="${SANITIZE_BUILD:-$ROOT/build-asan}"
     SAN="address;undefined"
     TARGETS=(all)
+    SELECT=(-LE slow)
+    EXCLUDE='NOT_BUILT|HeapRelease'
+    QUICK=''
     ;;
   unit)
     BUILD="${SANITIZE_BUILD:-${FUZZ_BUILD:-$ROOT/build-fuzz}}"
@@ -33,6 +48,18 @@ case "$KIND" in
     TARGETS=(test_core test_eval test_map test_raster test_raster_reference test_drivers
       test_synthetic splatmap_test_camera splatmap_test_config splatmap_test_tracking
       splatmap_test_mapping splatmap_test_compaction splatmap_test_masking splatmap_test_daemon)
+    SELECT=(-L unit)
+    EXCLUDE='NOT_BUILT|HeapRelease|^deploy_'  # deploy_*: install checks (shell, nothing instrumented)
+    # SANITIZE_QUICK=1 (CI): also leaves out the 19 tests that take 20 s or more each under ASan
+    # on this 2-core machine (reference-renderer comparisons of whole rooms, fine-tracker
+    # convergence, whole mapping runs: 20-295 s each, together three times the test time of the
+    # other 321); the code they run is also run by the remaining tests, with smaller inputs.
+    QUICK='|RasterForward\.MatchesReferenceOnRoomScene|SyntheticMovingObject\.MaskMarks'
+    QUICK+='|RasterGradients\.(RandomScenesDefaultConfigTwoThreads|RandomScenesSmallAlphaMin|EarlyTermination)$'
+    QUICK+='|FineTracker\.(RecoversPerturbedPose|ImprovesPoseOnNovelView|ExcludesFloaters|PixelStride|IterationCounts|Deterministic)'
+    QUICK+='|MaskingStages\.(MaskedPersonStaysOut|TheMappingLossTakesMMap)'
+    QUICK+='|SeedFidelity\.OptimisedMapKeepsItsDepth|MapEdit\.AdamStateOfUntouched'
+    QUICK+='|Compaction\.(AFittedMapRenders|EveryMethodReachesItsTarget)|MapperBudget\.TheCapHolds'
     ;;
   *)
     echo "usage: deploy/sanitize.sh thread|address|unit [CTEST ARGS...]" >&2
@@ -57,35 +84,5 @@ export UBSAN_OPTIONS="halt_on_error=1 print_stacktrace=1 exitcode=66 ${UBSAN_OPT
 ninja -C "$BUILD" "${TARGETS[@]}"
 # HeapRelease measures glibc's RSS, which the sanitizers' allocators replace; NOT_BUILT: the
 # executables a thread build leaves out.
-if [ "$KIND" = unit ]; then
-  # deploy_*: install checks (shell scripts, nothing instrumented).
-  # SANITIZE_QUICK=1 (CI): also leaves out the 19 tests that take 20 s or more each under ASan
-  # on this 2-core machine (reference-renderer comparisons of whole rooms, fine-tracker
-  # convergence, whole mapping runs: 20-295 s each, together three times the test time of the
-  # other 321); the code they run is also run by the remaining tests, with smaller inputs.
-  EXCLUDE='NOT_BUILT|HeapRelease|^deploy_'
-  if [ "${SANITIZE_QUICK:-0}" = 1 ]; then
-    EXCLUDE+='|RasterForward\.MatchesReferenceOnRoomScene|SyntheticMovingObject\.MaskMarks'
-    EXCLUDE+='|RasterGradients\.(RandomScenesDefaultConfigTwoThreads|RandomScenesSmallAlphaMin|EarlyTermination)$'
-    EXCLUDE+='|FineTracker\.(RecoversPerturbedPose|ImprovesPoseOnNovelView|ExcludesFloaters|PixelStride|IterationCounts|Deterministic)'
-    EXCLUDE+='|MaskingStages\.(MaskedPersonStaysOut|TheMappingLossTakesMMap)'
-    EXCLUDE+='|SeedFidelity\.OptimisedMapKeepsItsDepth|MapEdit\.AdamStateOfUntouched'
-    EXCLUDE+='|Compaction\.(AFittedMapRenders|EveryMethodReachesItsTarget)|MapperBudget\.TheCapHolds'
-  fi
-  ctest --test-dir "$BUILD" -L unit -E "$EXCLUDE" -j2 --output-on-failure "$@"
-else
-  EXCLUDE='NOT_BUILT|HeapRelease'
-  if [ "$KIND" = thread ] && [ "${SANITIZE_QUICK:-0}" = 1 ]; then
-    # SANITIZE_QUICK=1 (CI): leaves out the 21 tests that take 20 s or more each under TSan on
-    # this 2-core machine (whole SLAM runs, the daemon's end-to-end bus and snapshot runs, the
-    # Python peers: 706 of the 986 s of test time); the 88 kept still run every thread of the
-    # runner, the pools and queues, the publisher, the daemon (LCM and DDS) and its signals.
-    EXCLUDE+='|^Pipeline\.(FastMotion|UnrelatedFrames|KeyframePosesAre|OraclePoses|FinalRefinementRuns'
-    EXCLUDE+='|ShortSynthetic|ResumesFromASaved)|^RunCli\.SyntheticWrites|^SlamRunner\.IdleMapping'
-    EXCLUDE+='|^DaemonSignals\.(ResumeContinues|WatchdogIsFed|KilledMidRun|SighupReloads)'
-    EXCLUDE+='|^DaemonCli\.(RequiredBusThatCannot|RunsWithNeitherBus)'
-    EXCLUDE+='|^DaemonBus\.(SeparateDdsSubscriber|RecordedLcmLog|LcmCarriesEvery)'
-    EXCLUDE+='|^interop_(mask_bus|daemon|hostile_peers)$'
-  fi
-  ctest --test-dir "$BUILD" -LE slow -E "$EXCLUDE" -j2 --output-on-failure "$@"
-fi
+[ "${SANITIZE_QUICK:-0}" = 1 ] && EXCLUDE+="$QUICK"
+ctest --test-dir "$BUILD" "${SELECT[@]}" -E "$EXCLUDE" -j2 --output-on-failure "$@"
