@@ -5,9 +5,11 @@
 #                                the publisher, the daemon and its five threads, the DDS mask
 #                                reader's listener); SANITIZE_QUICK=1 (CI) less the slowest
 #   deploy/sanitize.sh address   ASan + UBSan: every unit and integration test
-#   deploy/sanitize.sh unit      ASan + UBSan: the unit-labelled tests, built in deploy/fuzz.sh's
-#                                tree ($FUZZ_BUILD, default build-fuzz), whose libraries are
-#                                already instrumented: what CI runs (deploy/run-tests.sh)
+#   deploy/sanitize.sh unit      ASan + UBSan: the unit-labelled tests and the daemon run as a
+#                                process (splatmap_test_splatmapd: its command line, signals,
+#                                snapshots, resume), built in deploy/fuzz.sh's tree ($FUZZ_BUILD,
+#                                default build-fuzz), whose libraries are already instrumented:
+#                                what CI runs (deploy/run-tests.sh)
 # Builds in $SANITIZE_BUILD (default build-tsan / build-asan), then runs ctest there (not the
 # slow label) with the sanitizer set to fail the test on its first report. Extra arguments go
 # to ctest (e.g. -R ThreadPool). Exit status non-zero if a test fails or a sanitizer reports.
@@ -20,7 +22,7 @@ case "$KIND" in
     BUILD="${SANITIZE_BUILD:-$ROOT/build-tsan}"
     SAN="thread"
     TARGETS=(splatmap_test_runner splatmap_test_pipeline splatmap_test_daemon splatmap_test_splatmapd
-      splatmap_test_dds_bus splatmap_interop_types splatmapd splatmap)
+      splatmap_test_daemon_bus splatmap_test_dds_bus splatmap_interop_types splatmapd splatmap)
     SELECT=(-LE slow)
     EXCLUDE='NOT_BUILT|HeapRelease'
     # SANITIZE_QUICK=1 (CI): leaves out the 21 tests that take 20 s or more each under TSan on
@@ -47,7 +49,8 @@ case "$KIND" in
     SAN="address;undefined"
     TARGETS=(test_core test_eval test_map test_raster test_raster_reference test_drivers
       test_synthetic splatmap_test_camera splatmap_test_config splatmap_test_tracking
-      splatmap_test_mapping splatmap_test_compaction splatmap_test_masking splatmap_test_daemon)
+      splatmap_test_mapping splatmap_test_compaction splatmap_test_masking splatmap_test_daemon
+      splatmapd splatmap_test_splatmapd)
     SELECT=(-L unit)
     EXCLUDE='NOT_BUILT|HeapRelease|^deploy_'  # deploy_*: install checks (shell, nothing instrumented)
     # SANITIZE_QUICK=1 (CI): also leaves out the 19 tests that take 20 s or more each under ASan
@@ -60,6 +63,10 @@ case "$KIND" in
     QUICK+='|MaskingStages\.(MaskedPersonStaysOut|TheMappingLossTakesMMap)'
     QUICK+='|SeedFidelity\.OptimisedMapKeepsItsDepth|MapEdit\.AdamStateOfUntouched'
     QUICK+='|Compaction\.(AFittedMapRenders|EveryMethodReachesItsTarget)|MapperBudget\.TheCapHolds'
+    # The daemon as a process, in a second ctest call; quick (CI) leaves out the 4 that take more
+    # than 35 s each under ASan here (218 of the 360 s): resume, the watchdog, the two bus checks.
+    DAEMON=(-L integration -R '^Daemon(Cli|Signals)\.')
+    DAEMON_QUICK='|^DaemonSignals\.(ResumeContinues|WatchdogIsFed)|^DaemonCli\.(RequiredBusThatCannot|RunsWithNeitherBus)'
     ;;
   *)
     echo "usage: deploy/sanitize.sh thread|address|unit [CTEST ARGS...]" >&2
@@ -84,5 +91,12 @@ export UBSAN_OPTIONS="halt_on_error=1 print_stacktrace=1 exitcode=66 ${UBSAN_OPT
 ninja -C "$BUILD" "${TARGETS[@]}"
 # HeapRelease measures glibc's RSS, which the sanitizers' allocators replace; NOT_BUILT: the
 # executables a thread build leaves out.
-[ "${SANITIZE_QUICK:-0}" = 1 ] && EXCLUDE+="$QUICK"
+DAEMON_EXCLUDE='NOT_BUILT'
+if [ "${SANITIZE_QUICK:-0}" = 1 ]; then
+  EXCLUDE+="$QUICK"
+  DAEMON_EXCLUDE+="${DAEMON_QUICK:-}"
+fi
 ctest --test-dir "$BUILD" "${SELECT[@]}" -E "$EXCLUDE" -j2 --output-on-failure "$@"
+if [ "$KIND" = unit ]; then
+  ctest --test-dir "$BUILD" "${DAEMON[@]}" -E "$DAEMON_EXCLUDE" -j2 --output-on-failure "$@"
+fi
