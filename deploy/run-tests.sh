@@ -2,10 +2,10 @@
 # README command 2: install dependencies, build everything with warnings as errors, run every test
 # (labels unit, integration, bus, slow), then every fuzz harness for FUZZ_SECONDS (15) each on
 # its corpus (deploy/fuzz.sh, clang build in $BUILD-fuzz; FUZZ_SECONDS=0 skips it), then the
-# unit tests and the daemon's process tests under ASan + UBSan in that tree, less the slowest there (deploy/sanitize.sh unit,
-# SANITIZE_QUICK=1; SANITIZE_UNIT=0 skips it), then the threaded tests under TSan in $BUILD-tsan,
-# less the slowest there (deploy/sanitize.sh thread, SANITIZE_QUICK=1; SANITIZE_THREAD=0 skips
-# it). Exit status is non-zero on any failure.
+# unit tests and the daemon's process tests under ASan + UBSan in that tree, less the slowest
+# there (deploy/sanitize.sh unit, SANITIZE_QUICK=1; SANITIZE_UNIT=0 skips it), then the threaded
+# tests under TSan in $BUILD-tsan, less the slowest there (deploy/sanitize.sh thread,
+# SANITIZE_QUICK=1; SANITIZE_THREAD=0 skips it). Exit status is non-zero on any failure.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUILD="${BUILD:-$ROOT/build}"
