@@ -17,6 +17,13 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 KIND="${1:-}"
 [ $# -gt 0 ] && shift
+# Per kind: TARGETS to build; SELECT / EXCLUDE the ctest selection (HeapRelease measures glibc's
+# RSS, which the sanitizers' allocators replace; NOT_BUILT: executables a tree leaves out) and
+# QUICK what SANITIZE_QUICK=1 also leaves out; SELECT2 / EXCLUDE2 / QUICK2 a second selection,
+# run in its own ctest call (none when SELECT2 is empty).
+SELECT2=()
+EXCLUDE2='NOT_BUILT'
+QUICK2=''
 case "$KIND" in
   thread)
     BUILD="${SANITIZE_BUILD:-$ROOT/build-tsan}"
@@ -65,8 +72,8 @@ case "$KIND" in
     QUICK+='|Compaction\.(AFittedMapRenders|EveryMethodReachesItsTarget)|MapperBudget\.TheCapHolds'
     # The daemon as a process, in a second ctest call; quick (CI) leaves out the 4 that take more
     # than 35 s each under ASan here (218 of the 360 s): resume, the watchdog, the two bus checks.
-    DAEMON=(-L integration -R '^Daemon(Cli|Signals)\.')
-    DAEMON_QUICK='|^DaemonSignals\.(ResumeContinues|WatchdogIsFed)|^DaemonCli\.(RequiredBusThatCannot|RunsWithNeitherBus)'
+    SELECT2=(-L integration -R '^Daemon(Cli|Signals)\.')
+    QUICK2='|^DaemonSignals\.(ResumeContinues|WatchdogIsFed)|^DaemonCli\.(RequiredBusThatCannot|RunsWithNeitherBus)'
     ;;
   *)
     echo "usage: deploy/sanitize.sh thread|address|unit [CTEST ARGS...]" >&2
@@ -89,14 +96,11 @@ export TSAN_OPTIONS="halt_on_error=1 exitcode=66 second_deadlock_stack=1 suppres
 export ASAN_OPTIONS="detect_leaks=0 exitcode=66 ${ASAN_OPTIONS:-}"
 export UBSAN_OPTIONS="halt_on_error=1 print_stacktrace=1 exitcode=66 ${UBSAN_OPTIONS:-}"
 ninja -C "$BUILD" "${TARGETS[@]}"
-# HeapRelease measures glibc's RSS, which the sanitizers' allocators replace; NOT_BUILT: the
-# executables a thread build leaves out.
-DAEMON_EXCLUDE='NOT_BUILT'
 if [ "${SANITIZE_QUICK:-0}" = 1 ]; then
   EXCLUDE+="$QUICK"
-  DAEMON_EXCLUDE+="${DAEMON_QUICK:-}"
+  EXCLUDE2+="$QUICK2"
 fi
 ctest --test-dir "$BUILD" "${SELECT[@]}" -E "$EXCLUDE" -j2 --output-on-failure "$@"
-if [ "$KIND" = unit ]; then
-  ctest --test-dir "$BUILD" "${DAEMON[@]}" -E "$DAEMON_EXCLUDE" -j2 --output-on-failure "$@"
+if [ ${#SELECT2[@]} -gt 0 ]; then
+  ctest --test-dir "$BUILD" "${SELECT2[@]}" -E "$EXCLUDE2" -j2 --output-on-failure "$@"
 fi

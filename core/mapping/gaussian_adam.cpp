@@ -14,6 +14,7 @@ constexpr double kBeta2 = 0.999;  // Adam second-moment decay
 // (a mean over all pixels), and a larger epsilon would silently shrink the steps.
 constexpr float kEps = 1e-15f;
 constexpr std::array<size_t, 5> kStride = {3, 3, 4, 1, 3};  // floats per Gaussian per group
+constexpr std::array<bool, 5> kWarmedUp = {true, false, false, false, true};  // means, SH DC
 
 /// Adam update of `count` consecutive values.
 inline void adam_values(float* param, const float* grad, float* m, float* v, size_t count, float lr,
@@ -121,7 +122,7 @@ void GaussianAdam::step(const raster::RenderGradients& grads, std::span<const ui
     const float warm = t < rates.warmup_steps ? static_cast<float>(t) / rates.warmup_steps : 1.0f;
     for (int g = 0; g < kGroups; ++g) {
       const size_t o = kStride[g] * i;
-      const float lr_g = (g == 0 || g == 4) ? warm * lr[g] : lr[g];  // means, SH DC
+      const float lr_g = kWarmedUp[g] ? warm * lr[g] : lr[g];
       adam_values(params[g] + o, g_in[g] + o, &m_[g][o], &v_[g][o], kStride[g], lr_g, inv_bc1_[t],
                   inv_bc2_[t]);
     }
